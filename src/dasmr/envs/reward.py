@@ -1,0 +1,100 @@
+"""Reward of the DASMR task: the paper's sparse eq. (5) with safety penalties, or a dense variant.
+
+Sparse reward, with this precedence where cases overlap:
+
+======================  ==========================  ======
+case                    condition                   reward
+======================  ==========================  ======
+out of bounds           X_c outside P               -100
+collision               clearance < 0.05 m          -10
+goal                    ||X_d - X_c|| <= d_th       +1
+otherwise                                           -1
+======================  ==========================  ======
+
+Each case is one term below; exactly one term is non-zero, and the reward is their sum. The
+dense reward (the standard-DRL baseline) is -||X_d - X_c|| plus the collision and out-of-bounds
+penalties, added.
+
+All functions are pure and batched: they take scalars or arrays of any matching shape, so the
+same code scores a live step and a batch of transitions relabelled by HER.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from dasmr.envs.config import EnvConfig
+from dasmr.envs.success import goal_reached
+
+Info = Mapping[str, Any]
+
+
+def out_of_bounds_term(config: EnvConfig, out_of_bounds: np.ndarray) -> np.ndarray:
+    """-100 where the centre left the workspace."""
+    return np.where(out_of_bounds, config.out_of_bounds_reward, 0.0)
+
+
+def collision_term(config: EnvConfig, collision: np.ndarray, out_of_bounds: np.ndarray) -> np.ndarray:
+    """-10 where the robot is within the collision margin (sparse: unless out of bounds)."""
+    if config.reward_type == "dense":
+        return np.where(collision, config.collision_reward, 0.0)
+    return np.where(collision & ~out_of_bounds, config.collision_reward, 0.0)
+
+
+def goal_term(
+    config: EnvConfig, distance: np.ndarray, collision: np.ndarray, out_of_bounds: np.ndarray
+) -> np.ndarray:
+    """Sparse: +1 within d_th, -1 otherwise, where no safety term applies. Dense: -distance."""
+    if config.reward_type == "dense":
+        return -distance
+    reached = goal_reached(distance, config.distance_threshold_m)
+    value = np.where(reached, config.goal_reward, config.step_reward)
+    return np.where(collision | out_of_bounds, 0.0, value)
+
+
+def reward_terms(
+    config: EnvConfig, distance: np.ndarray, collision: np.ndarray, out_of_bounds: np.ndarray
+) -> dict[str, np.ndarray]:
+    """Every reward term by name; the reward is their sum."""
+    distance = np.asarray(distance, dtype=np.float64)
+    collision = np.asarray(collision, dtype=bool)
+    out_of_bounds = np.asarray(out_of_bounds, dtype=bool)
+    return {
+        "goal": goal_term(config, distance, collision, out_of_bounds),
+        "collision": collision_term(config, collision, out_of_bounds),
+        "out_of_bounds": out_of_bounds_term(config, out_of_bounds),
+    }
+
+
+def _flags(info: Info | Sequence[Info] | np.ndarray, key: str, shape: tuple[int, ...]) -> np.ndarray:
+    """Read a boolean flag from one info dict or an array of them; a missing key reads False.
+
+    SB3's HerReplayBuffer passes the stored info dicts only with ``copy_info_dict=True``; without
+    it every info is empty, and the relabelled rewards carry no safety term.
+    """
+    if isinstance(info, Mapping):
+        return np.full(shape, bool(info.get(key, False)))
+    flags = np.fromiter((bool(i.get(key, False)) for i in np.ravel(info)), dtype=bool)
+    return flags.reshape(shape)
+
+
+def compute_reward(
+    config: EnvConfig,
+    achieved_goal: np.ndarray,
+    desired_goal: np.ndarray,
+    info: Info | Sequence[Info] | np.ndarray,
+) -> np.ndarray:
+    """Reward of reaching ``achieved_goal`` when aiming at ``desired_goal`` (batched).
+
+    The collision and out-of-bounds flags come from ``info`` (one dict, or one per row), since
+    they depend on the robot's whole body and not on the goal.
+    """
+    distance = np.linalg.norm(np.asarray(achieved_goal) - np.asarray(desired_goal), axis=-1)
+    shape = distance.shape
+    terms = reward_terms(
+        config, distance, _flags(info, "collision", shape), _flags(info, "out_of_bounds", shape)
+    )
+    return sum(terms.values())  # type: ignore[return-value]

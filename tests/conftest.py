@@ -1,0 +1,32 @@
+"""Shared fixtures."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import dasmr.envs  # noqa: F401  (registers DASMR-v0)
+from dasmr.envs import DASMRGoalEnv, EnvConfig
+from dasmr.sim import SceneConfig
+
+FAR_OBSTACLE = EnvConfig(scene=SceneConfig(obstacle_xy_m=(3.5, -3.5)))
+"""The paper's task with the obstacle moved out of the way, for driving tests."""
+
+
+@pytest.fixture
+def env():
+    e = gym.make("DASMR-v0")
+    yield e
+    e.close()
+
+
+@pytest.fixture
+def open_field_env():
+    e = DASMRGoalEnv(FAR_OBSTACLE)
+    yield e
+    e.close()
+
+
+def action_for(env: DASMRGoalEnv, v: float, omega: float) -> np.ndarray:
+    """Normalised action that commands (v [m/s], omega [rad/s])."""
+    robot = env.config.robot
+    return np.array([v / robot.max_speed_m_s, omega / robot.max_yaw_rate_rad_s], dtype=np.float32)
