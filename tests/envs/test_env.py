@@ -30,8 +30,7 @@ def test_spaces_and_observation_layout(env):
     assert np.array_equal(o[0:2], obs["achieved_goal"])
     assert o[14:16].tolist() == pytest.approx([0.0, 0.8])
     assert abs(o[4]) < 1e-3 and np.abs(o[5:14]).max() < 1e-2
-    for key in ("is_success", "collision", "out_of_bounds", "distance", "obstacle_distance",
-                "path_length"):
+    for key in ("is_success", "collision", "out_of_bounds", "distance", "obstacle_distance", "path_length"):
         assert key in info
 
 
@@ -106,8 +105,11 @@ def test_collision_penalised_and_spoils_success():
 
 
 def test_leaving_the_workspace_truncates_with_minus_100():
-    config = EnvConfig(scene=SceneConfig(workspace_size_m=4.0, obstacle_xy_m=(1.0, 1.5)),
-                       goal_x_range_m=(-1.5, 1.5), goal_y_range_m=(0.5, 1.8))
+    config = EnvConfig(
+        scene=SceneConfig(workspace_size_m=4.0, obstacle_xy_m=(1.0, 1.5)),
+        goal_x_range_m=(-1.5, 1.5),
+        goal_y_range_m=(0.5, 1.8),
+    )
     env = DASMRGoalEnv(config)
     env.reset(options={"goal": (-1.5, 1.0)})
     for _ in range(400):

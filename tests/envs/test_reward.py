@@ -38,8 +38,12 @@ def test_compute_reward_batched_reads_flags_from_infos():
     achieved = np.array([[0.0, 0.0], [1.0, 1.0], [1.0, 1.0], [1.0, 1.0]])
     desired = np.array([[0.1, 0.0], [1.0, 1.0], [3.0, 1.0], [1.0, 1.0]])
     infos = np.array(
-        [{"collision": False, "out_of_bounds": False}, {"collision": True, "out_of_bounds": False},
-         {"collision": False, "out_of_bounds": False}, {"collision": False, "out_of_bounds": True}]
+        [
+            {"collision": False, "out_of_bounds": False},
+            {"collision": True, "out_of_bounds": False},
+            {"collision": False, "out_of_bounds": False},
+            {"collision": False, "out_of_bounds": True},
+        ]
     )
     rewards = compute_reward(C, achieved, desired, infos)
     assert rewards.shape == (4,)

@@ -10,8 +10,14 @@ from dasmr.robot.footprint import footprint_polygon, rectangle_circle_distance
 
 @pytest.mark.parametrize(
     ("field", "value"),
-    [("wheel_radius_m", -0.2), ("track_m", 0.0), ("total_mass_kg", 10.0), ("steering_limit_rad", 2.0),
-     ("wheel_max_speed_rad_s", math.nan), ("rear_axle_x_m", 0.5)],
+    [
+        ("wheel_radius_m", -0.2),
+        ("track_m", 0.0),
+        ("total_mass_kg", 10.0),
+        ("steering_limit_rad", 2.0),
+        ("wheel_max_speed_rad_s", math.nan),
+        ("rear_axle_x_m", 0.5),
+    ],
 )
 def test_invalid_params_fail_with_field_name(field, value):
     key = "front_axle_x_m" if field == "rear_axle_x_m" else field

@@ -29,11 +29,9 @@ def fit_circle(x, y):
     return math.sqrt(c + cx**2 + cy**2)
 
 
-@pytest.mark.parametrize(
-    ("v", "omega"), [(0.5, 0.5), (0.3, -0.4), (-0.4, 0.3), (-0.3, -0.35), (0.6, 0.2)]
-)
+@pytest.mark.parametrize(("v", "omega"), [(0.5, 0.5), (0.3, -0.4), (-0.4, 0.3), (-0.3, -0.35), (0.6, 0.2)])
 def test_constant_command_drives_the_kinematic_circle(open_field_env, v, omega):
-    rows = drive(open_field_env, v, omega, SETTLE_S + MEASURE_S)[round(SETTLE_S * 40):]
+    rows = drive(open_field_env, v, omega, SETTLE_S + MEASURE_S)[round(SETTLE_S * 40) :]
     radius = fit_circle(rows[:, 0], rows[:, 1])
     speed = np.hypot(rows[:, 3], rows[:, 4]).mean()
     assert radius == pytest.approx(abs(v / omega), rel=0.05)

@@ -216,7 +216,9 @@ class World:
         orientation = p.getQuaternionFromEuler([0, 0, yaw])
         # PyBullet places the base by its centre of mass, which sits off the kinematic centre.
         com, _ = p.multiplyTransforms(
-            [xy[0], xy[1], self.robot_params.wheel_radius_m], orientation, self._com_offset,
+            [xy[0], xy[1], self.robot_params.wheel_radius_m],
+            orientation,
+            self._com_offset,
             [0, 0, 0, 1],
         )
         p.resetBasePositionAndOrientation(self._robot, com, orientation, physicsClientId=cid)

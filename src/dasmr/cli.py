@@ -1,0 +1,70 @@
+"""The ``dasmr`` command line: thin wrappers over the library's functions, no logic of its own."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def _train(args: argparse.Namespace) -> int:
+    from dasmr.training.config import apply_overrides
+    from dasmr.training.presets import preset
+    from dasmr.training.train import device_summary, train
+
+    if args.resume is not None:
+        if args.set:
+            raise ValueError("--set cannot change a resumed run: its config.json is kept as it is")
+        run_dir = Path(args.resume)
+        config = None
+    else:
+        config = apply_overrides(preset(args.preset), args.set)
+        run_dir = Path(args.run_dir or f"runs/{args.preset}-s{config.algo.seed}")
+    print(f"dasmr train: {run_dir} on {device_summary()}", file=sys.stderr)
+    result = train(
+        config, run_dir, resume=args.resume is not None, force=args.force, progress=not args.no_progress
+    )
+    state = "finished" if result.finished else f"stopped by {result.stop_reason}"
+    print(
+        f"{state} at step {result.steps}; resume with: dasmr train --resume {run_dir}"
+        if not result.finished
+        else f"{state} at step {result.steps}: {run_dir / 'model.zip'}"
+    )
+    return 0 if result.finished else 130
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every subcommand."""
+    parser = argparse.ArgumentParser(prog="dasmr", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    t = sub.add_parser("train", help="train a policy (presets: paper, baseline, smoke)")
+    t.add_argument("--preset", default="paper", help="paper | baseline | smoke (default: paper)")
+    t.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="SECTION.FIELD=VALUE",
+        help="override a config field, e.g. --set algo.total_timesteps=50000 "
+        "--set networks.critic_units=[512,512] (repeatable)",
+    )
+    t.add_argument("--run-dir", help="where the run goes (default: runs/<preset>-s<seed>)")
+    t.add_argument("--resume", metavar="RUN_DIR", help="continue a run from its newest checkpoint")
+    t.add_argument("--force", action="store_true", help="delete an existing run directory first")
+    t.add_argument("--no-progress", action="store_true", help="no progress bar")
+    t.set_defaults(func=_train)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``dasmr`` console script."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ValueError, FileExistsError, FileNotFoundError) as err:
+        print(f"dasmr {args.command}: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

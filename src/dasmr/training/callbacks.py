@@ -1,0 +1,166 @@
+"""SB3 callbacks of a training run: episode log, checkpoints, progress bar, clean stop on Ctrl-C."""
+
+from __future__ import annotations
+
+import signal
+import sys
+import time
+from pathlib import Path
+from types import FrameType
+from typing import Any
+
+from stable_baselines3.common.callbacks import BaseCallback
+from tqdm import tqdm
+
+from dasmr.training.checkpoint import save_checkpoint
+from dasmr.training.monitor import Episode, EpisodeLog
+
+
+class EpisodeLogger(BaseCallback):
+    """Collects finished episodes into an :class:`EpisodeLog` (CSV) and TensorBoard."""
+
+    def __init__(self, log: EpisodeLog) -> None:
+        super().__init__()
+        self.log = log
+        self.start_time = time.monotonic()
+        self._collided: list[bool] = []
+        self._left: list[bool] = []
+
+    def _on_training_start(self) -> None:
+        self._collided = [False] * self.training_env.num_envs
+        self._left = [False] * self.training_env.num_envs
+
+    def elapsed_s(self) -> float:
+        return time.monotonic() - self.start_time
+
+    def _on_step(self) -> bool:
+        for i, info in enumerate(self.locals["infos"]):
+            self._collided[i] |= bool(info.get("collision", False))
+            self._left[i] |= bool(info.get("out_of_bounds", False))
+            if "episode" not in info:  # set by SB3's Monitor wrapper at the episode's end
+                continue
+            episode = Episode(
+                reward=float(info["episode"]["r"]),
+                length=int(info["episode"]["l"]),
+                success=bool(info.get("is_success", False)),
+                collided=self._collided[i],
+                left_workspace=self._left[i],
+            )
+            self._collided[i] = self._left[i] = False
+            row = self.log.add(episode, self.num_timesteps, self.elapsed_s())
+            if row is not None:
+                for key in ("mean_reward", "success_rate", "collision_rate", "out_of_bounds_rate"):
+                    self.logger.record(f"monitor/{key}", row[key])
+                self.logger.dump(self.num_timesteps)
+        return True
+
+
+class Checkpointer(BaseCallback):
+    """Saves model, replay buffer and log state every ``every`` steps, and stops on a signal.
+
+    Saving happens when a rollout starts: SB3 stores a step's transition after ``on_step`` and
+    trains after the rollout, so only then do step counter, buffer and gradient steps agree.
+    After a signal it saves there and ends training at the next step (whose transition, never
+    checkpointed, is dropped).
+    """
+
+    def __init__(
+        self, run_dir: Path, every: int, keep: int, episodes: EpisodeLogger, stopper: StopOnSignal
+    ) -> None:
+        super().__init__()
+        self.run_dir = run_dir
+        self.every = every
+        self.keep = keep
+        self.episodes = episodes
+        self.stopper = stopper
+        self.last_saved_step = -1
+        self.stopping = False
+
+    def _on_training_start(self) -> None:
+        self.last_saved_step = self.model.num_timesteps
+
+    def _on_rollout_start(self) -> None:
+        if self.stopper.requested is not None:
+            self.save()
+            self.stopping = True
+        elif self.model.num_timesteps - self.last_saved_step >= self.every:
+            self.save()
+
+    def _on_step(self) -> bool:
+        return not self.stopping
+
+    def save(self) -> None:
+        """Write a checkpoint now (no-op if one exists for this step)."""
+        if self.model.num_timesteps == self.last_saved_step:
+            return
+        meta = {"log": self.episodes.log.state(self.episodes.elapsed_s())}
+        save_checkpoint(self.run_dir, self.model, meta, self.keep)
+        self.last_saved_step = self.model.num_timesteps
+
+
+class ProgressBar(BaseCallback):
+    """A tqdm bar with steps, steps/s, ETA and the current windowed success rate."""
+
+    def __init__(self, total_steps: int, episodes: EpisodeLogger, disable: bool = False) -> None:
+        super().__init__()
+        self.total_steps = total_steps
+        self.episodes = episodes
+        self.disable = disable
+        self.bar: tqdm | None = None
+
+    def _on_training_start(self) -> None:
+        self.bar = tqdm(
+            total=self.total_steps,
+            initial=self.model.num_timesteps,
+            unit="step",
+            dynamic_ncols=True,
+            disable=self.disable,
+            file=sys.stderr,
+            smoothing=0.05,
+        )
+
+    def _on_step(self) -> bool:
+        assert self.bar is not None
+        self.bar.update(self.model.num_timesteps - self.bar.n)
+        if self.num_timesteps % 200 == 0:
+            stats = self.episodes.log.stats()
+            self.bar.set_postfix(
+                SR=f"{100 * stats['success_rate']:.0f}%",
+                ep=self.episodes.log.episodes,
+                refresh=False,
+            )
+        return True
+
+    def _on_training_end(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+class StopOnSignal(BaseCallback):
+    """Records the first SIGINT/SIGTERM; :class:`Checkpointer` then saves and stops cleanly.
+
+    A second signal interrupts at once (KeyboardInterrupt), for a user who really wants out.
+    """
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.requested: str | None = None
+        self._previous: dict[int, Any] = {}
+
+    def _handler(self, signum: int, frame: FrameType | None) -> None:
+        if self.requested is not None:
+            raise KeyboardInterrupt
+        self.requested = signal.Signals(signum).name
+        print(f"\n{self.requested}: saving a checkpoint and stopping (again to abort)", file=sys.stderr)
+
+    def _on_training_start(self) -> None:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            self._previous[sig] = signal.signal(sig, self._handler)
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_training_end(self) -> None:
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+        self._previous.clear()

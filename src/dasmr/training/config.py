@@ -1,0 +1,247 @@
+"""Typed configuration of a training run: the algorithm, its networks, HER, schedule, logging.
+
+The task (robot, scene, reward, episode) is :class:`dasmr.envs.EnvConfig`; a :class:`RunConfig`
+holds one of each, and every run writes its fully resolved RunConfig to ``config.json``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+from dasmr.envs.config import EnvConfig
+from dasmr.robot.params import RobotParams
+from dasmr.sim.scene import SceneConfig
+
+Algorithm = Literal["crossq", "sac"]
+GoalStrategy = Literal["future", "final", "episode"]
+
+
+@dataclass(frozen=True)
+class NetworkConfig:
+    """Hidden layers of the actor and of each of the two critics."""
+
+    actor_units: tuple[int, ...] = (256, 256)
+    """Units of each actor hidden layer (Table I: 2 layers of 256)."""
+    critic_units: tuple[int, ...] = (1024, 1024)
+    """Units of each critic hidden layer (Table I: 2 layers of 1024)."""
+
+
+@dataclass(frozen=True)
+class HerConfig:
+    """Hindsight Experience Replay (SB3's HerReplayBuffer)."""
+
+    enabled: bool = True
+    """Use HER; off, a plain replay buffer (the standard-DRL baseline)."""
+    goal_selection_strategy: GoalStrategy = "future"
+    """How relabelled goals are picked from the episode (Table I: future)."""
+    n_sampled_goal: int = 16
+    """Relabelled goals per real transition (Table I: 16), i.e. 16/17 of a batch is relabelled."""
+    copy_info_dict: bool = True
+    """Store infos so relabelled rewards keep the collision and out-of-bounds penalties."""
+
+
+@dataclass(frozen=True)
+class AlgoConfig:
+    """The learning algorithm and its schedule."""
+
+    algorithm: Algorithm = "crossq"
+    """"crossq": SAC with the CrossQ overlay (sbx.CrossQ). "sac": plain SAC (sbx.SAC)."""
+    total_timesteps: int = 300_000
+    """Environment steps of the whole run."""
+    learning_rate: float = 3e-4
+    """Adam step size of actor and critic (Table I: alpha_A = alpha_C = 3e-4)."""
+    buffer_size: int = 1_000_000
+    """Replay buffer capacity in transitions."""
+    batch_size: int = 256
+    """Transitions per gradient step."""
+    gamma: float = 0.99
+    """Discount factor."""
+    learning_starts: int = 1_000
+    """Steps of random actions before the first update; with HER it must exceed one episode."""
+    train_freq: int = 1
+    """Environment steps between update phases."""
+    gradient_steps: int = 1
+    """Gradient steps per update phase (update-to-data ratio = gradient_steps / train_freq)."""
+    policy_delay: int = 3
+    """CrossQ: critic updates per actor update (sbx default)."""
+    ent_coef: str = "auto"
+    """Entropy coefficient, "auto" to learn it, or a number as text ("0.1")."""
+    seed: int = 9527
+    """Seed of the algorithm and of the env's goal sequence (the paper's training seed)."""
+
+
+@dataclass(frozen=True)
+class LogConfig:
+    """What the run records and how often."""
+
+    log_every_episodes: int = 10
+    """Write a row of the training CSV every this many episodes (the paper: 10)."""
+    window_episodes: int = 100
+    """Sliding window of the logged mean reward and success rate (the paper: 100)."""
+    checkpoint_every_steps: int = 25_000
+    """Save model and replay buffer every this many steps."""
+    keep_checkpoints: int = 2
+    """Newest checkpoints kept on disk (older ones are deleted once a newer one is complete)."""
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """A whole training run: the task, the algorithm, HER, the networks and the logging."""
+
+    env: EnvConfig = field(default_factory=EnvConfig)
+    algo: AlgoConfig = field(default_factory=AlgoConfig)
+    her: HerConfig = field(default_factory=HerConfig)
+    networks: NetworkConfig = field(default_factory=NetworkConfig)
+    log: LogConfig = field(default_factory=LogConfig)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+def validate(config: RunConfig) -> None:
+    """Refuse impossible settings before any work starts, naming the field."""
+    a = config.algo
+    positive_ints = {
+        "algo.total_timesteps": a.total_timesteps,
+        "algo.buffer_size": a.buffer_size,
+        "algo.batch_size": a.batch_size,
+        "algo.train_freq": a.train_freq,
+        "algo.gradient_steps": a.gradient_steps,
+        "algo.policy_delay": a.policy_delay,
+        "her.n_sampled_goal": config.her.n_sampled_goal,
+        "log.log_every_episodes": config.log.log_every_episodes,
+        "log.window_episodes": config.log.window_episodes,
+        "log.checkpoint_every_steps": config.log.checkpoint_every_steps,
+        "log.keep_checkpoints": config.log.keep_checkpoints,
+    }
+    for name, value in positive_ints.items():
+        if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
+            raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    if a.algorithm not in ("crossq", "sac"):
+        raise ValueError(f"algo.algorithm must be 'crossq' or 'sac', got {a.algorithm!r}")
+    if not (math.isfinite(a.learning_rate) and a.learning_rate > 0):
+        raise ValueError(f"algo.learning_rate must be positive, got {a.learning_rate}")
+    if not 0.0 < a.gamma <= 1.0:
+        raise ValueError(f"algo.gamma must lie in (0, 1], got {a.gamma}")
+    if a.learning_starts < 0:
+        raise ValueError(f"algo.learning_starts must be >= 0, got {a.learning_starts}")
+    if a.batch_size > a.buffer_size:
+        raise ValueError(f"algo.batch_size ({a.batch_size}) exceeds algo.buffer_size ({a.buffer_size})")
+    if a.ent_coef != "auto" and not a.ent_coef.startswith("auto_"):
+        try:
+            float(a.ent_coef)
+        except ValueError:
+            raise ValueError(f"algo.ent_coef must be 'auto' or a number, got {a.ent_coef!r}") from None
+    episode = config.env.max_episode_steps
+    if config.her.enabled and a.learning_starts <= episode:
+        raise ValueError(
+            f"algo.learning_starts ({a.learning_starts}) must exceed one episode "
+            f"(env.max_episode_steps = {episode}) with HER: HER samples only from finished episodes"
+        )
+    if config.her.goal_selection_strategy not in ("future", "final", "episode"):
+        raise ValueError(
+            "her.goal_selection_strategy must be 'future', 'final' or 'episode', "
+            f"got {config.her.goal_selection_strategy!r}"
+        )
+    for name, units in (
+        ("networks.actor_units", config.networks.actor_units),
+        ("networks.critic_units", config.networks.critic_units),
+    ):
+        if not units or any(isinstance(u, bool) or not isinstance(u, int) or u <= 0 for u in units):
+            raise ValueError(f"{name} must be a non-empty list of positive integers, got {units!r}")
+
+
+# -- (de)serialisation and overrides ----------------------------------------------------------
+
+_NESTED = {
+    RunConfig: {
+        "env": EnvConfig,
+        "algo": AlgoConfig,
+        "her": HerConfig,
+        "networks": NetworkConfig,
+        "log": LogConfig,
+    },
+    EnvConfig: {"robot": RobotParams, "scene": SceneConfig},
+}
+
+
+def to_dict(config: Any) -> dict[str, Any]:
+    """Plain-JSON view of a config (tuples become lists)."""
+    return json_ready(dataclasses.asdict(config))
+
+
+def json_ready(value: Any) -> Any:
+    """Tuples to lists, recursively, so the dict survives a JSON round trip unchanged."""
+    if isinstance(value, dict):
+        return {k: json_ready(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_ready(v) for v in value]
+    return value
+
+
+def from_dict(cls: type, data: dict[str, Any]) -> Any:
+    """Rebuild a (nested) config dataclass from :func:`to_dict` output, checking every field."""
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    kwargs = {}
+    for key, value in data.items():
+        if key not in fields:
+            raise ValueError(f"unknown field {cls.__name__}.{key}; known: {', '.join(fields)}")
+        nested = _NESTED.get(cls, {}).get(key)
+        if nested is not None:
+            kwargs[key] = from_dict(nested, value)
+        else:
+            kwargs[key] = _coerce(f"{cls.__name__}.{key}", fields[key].type, value)
+    return cls(**kwargs)
+
+
+def _coerce(name: str, annotation: Any, value: Any) -> Any:
+    """Check and convert a JSON/CLI value to the field's declared type."""
+    text = str(annotation)
+    if text.startswith("tuple"):
+        if not isinstance(value, list | tuple):
+            raise ValueError(f"{name} must be a list, got {value!r}")
+        inner = "float" if "float" in text else "int"
+        return tuple(_coerce(name, inner, v) for v in value)
+    if text == "bool":
+        if not isinstance(value, bool):
+            raise ValueError(f"{name} must be true or false, got {value!r}")
+        return value
+    if text == "int":
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ValueError(f"{name} must be an integer, got {value!r}")
+        return value
+    if text == "float":
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ValueError(f"{name} must be a number, got {value!r}")
+        return float(value)
+    if not isinstance(value, str):
+        raise ValueError(f"{name} must be text, got {value!r}")
+    return value
+
+
+def apply_overrides(config: RunConfig, overrides: list[str]) -> RunConfig:
+    """Apply ``section.field=value`` overrides (value in JSON: 0.2, true, [512, 512], "sac")."""
+    import json
+
+    data = to_dict(config)
+    for item in overrides:
+        path, sep, raw = item.partition("=")
+        if not sep or not path:
+            raise ValueError(f"override {item!r} must look like section.field=value")
+        try:
+            value = json.loads(raw)
+        except json.JSONDecodeError:
+            value = raw  # bare words: sac, future
+        node = data
+        keys = path.split(".")
+        for key in keys[:-1]:
+            if not isinstance(node.get(key), dict):
+                raise ValueError(f"unknown config section {path!r} in override {item!r}")
+            node = node[key]
+        if keys[-1] not in node or isinstance(node[keys[-1]], dict):
+            raise ValueError(f"unknown config field {path!r} in override {item!r}")
+        node[keys[-1]] = value
+    return from_dict(RunConfig, data)

@@ -1,0 +1,41 @@
+"""Loading trained models for inference: no environment, no replay buffer, any JAX device."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+
+from dasmr.training.config import Algorithm
+from dasmr.training.rundir import FINAL_MODEL, load_run_config
+
+# Saved HER models would otherwise rebuild their replay buffer (1e6 transitions) on load, and
+# refuse to load without an env to relabel with; inference needs neither.
+_NO_BUFFER = {"replay_buffer_class": None, "replay_buffer_kwargs": {}, "buffer_size": 1}
+
+
+def load_model(path: Path, algorithm: Algorithm) -> OffPolicyAlgorithm:
+    """Load an SBX model zip for inference."""
+    from dasmr.training.train import ALGORITHMS
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no model file at {path}")
+    return ALGORITHMS[algorithm].load(path, custom_objects=_NO_BUFFER, device="cpu")
+
+
+def load_run_model(run_dir: Path) -> OffPolicyAlgorithm:
+    """The final model of a run directory, or its newest checkpoint's when it is unfinished."""
+    from dasmr.training.checkpoint import latest_checkpoint
+
+    run_dir = Path(run_dir)
+    config = load_run_config(run_dir)
+    path = run_dir / FINAL_MODEL
+    if not path.is_file():
+        checkpoint = latest_checkpoint(run_dir)
+        if checkpoint is None:
+            raise FileNotFoundError(
+                f"run {run_dir} has neither a final {FINAL_MODEL} nor a complete checkpoint"
+            )
+        path = checkpoint.model_path
+    return load_model(path, config.algo.algorithm)

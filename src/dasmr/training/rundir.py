@@ -1,0 +1,92 @@
+"""The run directory: its files, its protection against overwriting, its provenance records."""
+
+from __future__ import annotations
+
+import json
+import platform
+import shutil
+import subprocess
+from importlib import metadata
+from pathlib import Path
+
+from dasmr.training.config import RunConfig, from_dict, to_dict
+
+CONFIG = "config.json"
+VERSIONS = "versions.json"
+FINAL_MODEL = "model.zip"
+TENSORBOARD = "tb"
+_PACKAGES = (
+    "dasmr",
+    "sbx-rl",
+    "stable-baselines3",
+    "jax",
+    "jaxlib",
+    "flax",
+    "torch",
+    "gymnasium",
+    "pybullet",
+    "numpy",
+)
+
+
+def create_run_dir(run_dir: Path, config: RunConfig, force: bool) -> None:
+    """Make a fresh run directory holding the resolved config and the software versions.
+
+    An existing directory is an error unless ``force`` (which deletes it): a run is never
+    overwritten by accident. Use ``--resume`` to continue one.
+    """
+    if run_dir.exists() and any(run_dir.iterdir()):
+        if not force:
+            raise FileExistsError(
+                f"run directory {run_dir} already exists: pass --resume to continue it, "
+                "--force to delete it and start over, or choose another --run-dir"
+            )
+        shutil.rmtree(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / CONFIG).write_text(json.dumps(to_dict(config), indent=2))
+    (run_dir / VERSIONS).write_text(json.dumps(provenance(), indent=2))
+
+
+def load_run_config(run_dir: Path) -> RunConfig:
+    """The resolved config a run was started with (clear errors when the folder is no run)."""
+    path = run_dir / CONFIG
+    if not path.is_file():
+        raise FileNotFoundError(f"{run_dir} is not a dasmr run directory: it has no {CONFIG}")
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{path} is not valid JSON ({err}); the run directory is damaged") from err
+    return from_dict(RunConfig, data)
+
+
+def provenance() -> dict[str, object]:
+    """Python and package versions, machine, and the git commit of the working tree."""
+    versions = {}
+    for name in _PACKAGES:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = None
+    return {
+        "python": platform.python_version(),
+        "machine": platform.machine(),
+        "processor": platform.processor() or platform.machine(),
+        "packages": versions,
+        "git_commit": _git(["rev-parse", "HEAD"]),
+        "git_dirty": bool(_git(["status", "--porcelain", "--untracked-files=no"])),
+    }
+
+
+def _git(args: list[str]) -> str | None:
+    try:
+        out = subprocess.run(
+            ["git", *args],
+            capture_output=True,
+            text=True,
+            check=True,
+            timeout=10,
+            cwd=Path(__file__).resolve().parent,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip()

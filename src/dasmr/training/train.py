@@ -1,0 +1,153 @@
+"""``train(config)``: the paper's method, from an empty run directory (or a checkpoint) to a model."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import jax
+from sbx import SAC, CrossQ
+from stable_baselines3.common.callbacks import CallbackList
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+
+from dasmr.envs.config import EnvConfig
+from dasmr.envs.dasmr_env import DASMRGoalEnv
+from dasmr.training.callbacks import Checkpointer, EpisodeLogger, ProgressBar, StopOnSignal
+from dasmr.training.checkpoint import latest_checkpoint
+from dasmr.training.config import RunConfig
+from dasmr.training.her_buffer import SafetyHerReplayBuffer
+from dasmr.training.monitor import CSV_NAME, EpisodeLog
+from dasmr.training.rundir import FINAL_MODEL, TENSORBOARD, create_run_dir, load_run_config
+
+ALGORITHMS: dict[str, type[OffPolicyAlgorithm]] = {"crossq": CrossQ, "sac": SAC}
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    """How a call to :func:`train` ended."""
+
+    run_dir: Path
+    steps: int
+    finished: bool
+    """True when the run reached its total_timesteps; False when stopped by a signal."""
+    stop_reason: str | None
+
+
+def make_env(config: EnvConfig) -> Monitor:
+    """The training env: one non-vectorised DASMR env, with SB3's Monitor for episode stats."""
+    return Monitor(DASMRGoalEnv(config))
+
+
+def build_model(config: RunConfig, env: Monitor, tensorboard_dir: Path) -> OffPolicyAlgorithm:
+    """A fresh SBX model with the config's algorithm, networks and replay buffer."""
+    a = config.algo
+    kwargs: dict[str, Any] = {
+        "learning_rate": a.learning_rate,
+        "buffer_size": a.buffer_size,
+        "learning_starts": a.learning_starts,
+        "batch_size": a.batch_size,
+        "gamma": a.gamma,
+        "train_freq": a.train_freq,
+        "gradient_steps": a.gradient_steps,
+        "policy_delay": a.policy_delay,
+        "ent_coef": a.ent_coef if a.ent_coef.startswith("auto") else float(a.ent_coef),
+        "policy_kwargs": {
+            "net_arch": {"pi": list(config.networks.actor_units), "qf": list(config.networks.critic_units)},
+        },
+        "seed": a.seed,
+        "tensorboard_log": str(tensorboard_dir),
+        "verbose": 0,
+    }
+    if config.her.enabled:
+        kwargs["replay_buffer_class"] = SafetyHerReplayBuffer
+        kwargs["replay_buffer_kwargs"] = {
+            "n_sampled_goal": config.her.n_sampled_goal,
+            "goal_selection_strategy": config.her.goal_selection_strategy,
+            "copy_info_dict": config.her.copy_info_dict,
+        }
+    return ALGORITHMS[a.algorithm]("MultiInputPolicy", env, **kwargs)
+
+
+def train(
+    config: RunConfig | None,
+    run_dir: Path,
+    *,
+    resume: bool = False,
+    force: bool = False,
+    progress: bool = True,
+) -> TrainResult:
+    """Train (or continue training) a policy into ``run_dir``.
+
+    New run: ``config`` is required; the directory must not exist unless ``force``.
+    ``resume``: the run's own config.json is used (``config`` must be None) and training
+    continues from the newest complete checkpoint, with step counter, replay buffer and the
+    progress CSV continuing where the checkpoint left them.
+    """
+    # 1. The run directory and the resolved config.
+    run_dir = Path(run_dir)
+    if resume:
+        if config is not None:
+            raise ValueError("resume continues a run with its own config.json: pass no config")
+        config = load_run_config(run_dir)
+        checkpoint = latest_checkpoint(run_dir)
+    else:
+        if config is None:
+            raise ValueError("a new run needs a config")
+        create_run_dir(run_dir, config, force)
+        checkpoint = None
+
+    # 2. The environment (one, non-vectorised, as in the paper).
+    env = make_env(config.env)
+
+    # 3. The model: fresh, or restored with its replay buffer.
+    log = EpisodeLog(run_dir / CSV_NAME, config.log.window_episodes, config.log.log_every_episodes)
+    tensorboard_dir = run_dir / TENSORBOARD
+    algorithm = ALGORITHMS[config.algo.algorithm]
+    if checkpoint is None:
+        model = build_model(config, env, tensorboard_dir)
+    else:
+        model = algorithm.load(checkpoint.model_path, env=env, tensorboard_log=str(tensorboard_dir))
+        model.load_replay_buffer(checkpoint.buffer_path)
+        log.restore(checkpoint.meta["log"], checkpoint.step)
+        # A new goal sequence: replaying the first episodes' goals would bias the buffer.
+        model.set_random_seed(config.algo.seed + checkpoint.step)
+
+    # 4. Callbacks: episode log, checkpoints, progress bar, clean stop on Ctrl-C.
+    episodes = EpisodeLogger(log)
+    stopper = StopOnSignal()
+    checkpointer = Checkpointer(
+        run_dir, config.log.checkpoint_every_steps, config.log.keep_checkpoints, episodes, stopper
+    )
+    bar = ProgressBar(config.algo.total_timesteps, episodes, disable=not progress)
+    callbacks = CallbackList([stopper, episodes, checkpointer, bar])
+
+    # 5. Learn the remaining steps.
+    remaining = config.algo.total_timesteps - model.num_timesteps
+    if remaining > 0:
+        model.learn(
+            total_timesteps=remaining,
+            callback=callbacks,
+            reset_num_timesteps=checkpoint is None,
+            tb_log_name="train",
+            log_interval=10,
+        )
+
+    # 6. Save: a final checkpoint (a stopped run saved its own), the model once the budget is spent.
+    if stopper.requested is None:
+        checkpointer.save()
+    finished = stopper.requested is None and model.num_timesteps >= config.algo.total_timesteps
+    if finished:
+        tmp = run_dir / "model.tmp.zip"
+        model.save(tmp)
+        os.replace(tmp, run_dir / FINAL_MODEL)
+    env.close()
+    steps = checkpointer.last_saved_step
+    return TrainResult(run_dir, int(steps), finished, stopper.requested)
+
+
+def device_summary() -> str:
+    """Which JAX backend training runs on (cpu or gpu) and its devices."""
+    return f"{jax.default_backend()} ({', '.join(str(d) for d in jax.devices())})"

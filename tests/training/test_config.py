@@ -1,0 +1,77 @@
+import json
+
+import pytest
+
+from dasmr.training.config import RunConfig, apply_overrides, from_dict, to_dict
+from dasmr.training.presets import PRESETS, preset
+
+
+def test_paper_preset_is_table_one():
+    c = preset("paper")
+    assert c.networks.actor_units == (256, 256)
+    assert c.networks.critic_units == (1024, 1024)
+    assert c.algo.learning_rate == 3e-4
+    assert c.algo.buffer_size == 1_000_000
+    assert c.algo.batch_size == 256
+    assert c.algo.gamma == 0.99
+    assert c.her.enabled and c.her.goal_selection_strategy == "future"
+    assert c.her.n_sampled_goal == 16
+    assert c.env.distance_threshold_m == 0.15
+    assert c.algo.seed == 9527
+    assert c.algo.total_timesteps == 300_000
+    assert c.algo.algorithm == "crossq"
+    assert c.algo.learning_starts > c.env.max_episode_steps == 800
+
+
+def test_baseline_is_plain_sac_dense_no_her_same_budget():
+    b, p = preset("baseline"), preset("paper")
+    assert b.algo.algorithm == "sac" and not b.her.enabled and b.env.reward_type == "dense"
+    assert b.networks == p.networks and b.algo.total_timesteps == p.algo.total_timesteps
+
+
+@pytest.mark.parametrize("name", sorted(PRESETS))
+def test_config_round_trips_through_json(name):
+    c = preset(name)
+    assert from_dict(RunConfig, json.loads(json.dumps(to_dict(c)))) == c
+
+
+def test_overrides_are_typed():
+    c = apply_overrides(
+        preset("paper"),
+        [
+            "algo.total_timesteps=5000",
+            "networks.critic_units=[512, 512]",
+            "env.terminate_on_success=false",
+            "algo.algorithm=sac",
+            "env.robot.wheel_radius_m=0.2",
+        ],
+    )
+    assert c.algo.total_timesteps == 5000 and c.networks.critic_units == (512, 512)
+    assert c.env.terminate_on_success is False and c.algo.algorithm == "sac"
+    assert c.env.robot.wheel_radius_m == 0.2
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("algo.nope=1", "algo.nope"),
+        ("nope.x=1", "nope.x"),
+        ("algo.batch_size=abc", "batch_size must be an integer"),
+        ("algo.batch_size=2000000", "exceeds algo.buffer_size"),
+        ("algo.learning_starts=100", "must exceed one episode"),
+        ("algo.gamma=1.5", "gamma"),
+        ("networks.critic_units=[]", "critic_units"),
+        ("algo.algorithm=ppo", "algorithm"),
+        ("env.distance_threshold_m=-1", "distance_threshold_m"),
+        ("her.copy_info_dict=1", "true or false"),
+        ("algo.batch_size", "section.field=value"),
+    ],
+)
+def test_bad_overrides_name_the_field(override, message):
+    with pytest.raises(ValueError, match=message):
+        apply_overrides(preset("paper"), [override])
+
+
+def test_unknown_preset():
+    with pytest.raises(ValueError, match="paper, baseline, smoke"):
+        preset("fastest")

@@ -1,0 +1,85 @@
+"""HER relabelling on the real env keeps the safety penalties when copy_info_dict is on."""
+
+import numpy as np
+import pytest
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from dasmr.envs import DASMRGoalEnv, EnvConfig
+from dasmr.sim import SceneConfig
+from dasmr.training.her_buffer import SafetyHerReplayBuffer
+from tests.conftest import action_for
+
+# A small workspace with the obstacle ahead-left: one scripted episode grazes the obstacle,
+# the other leaves the workspace.
+CONFIG = EnvConfig(
+    scene=SceneConfig(workspace_size_m=5.0, obstacle_xy_m=(1.3, 0.35)),
+    goal_x_range_m=(-2.0, 2.0),
+    goal_y_range_m=(-2.0, 2.0),
+    max_episode_steps=200,
+    terminate_on_success=False,
+)
+
+
+def fill_buffer(copy_info_dict: bool) -> tuple[SafetyHerReplayBuffer, list[dict]]:
+    venv = DummyVecEnv([lambda: Monitor(DASMRGoalEnv(CONFIG))])
+    buffer = SafetyHerReplayBuffer(
+        10_000,
+        venv.observation_space,
+        venv.action_space,
+        env=venv,
+        n_sampled_goal=16,
+        goal_selection_strategy="future",
+        copy_info_dict=copy_info_dict,
+    )
+    env = venv.envs[0].unwrapped
+    infos_seen = []
+    for v in (0.5, -0.66):  # forward into the obstacle, then backwards out of the workspace
+        obs = venv.reset()
+        for _ in range(200):
+            action = action_for(env, v, 0.0)[None]
+            next_obs, reward, done, infos = venv.step(action)
+            real_next = infos[0]["terminal_observation"] if done[0] else next_obs
+            real_next = {k: np.asarray(x)[None] if np.ndim(x) == 1 else x for k, x in real_next.items()}
+            buffer.add(obs, real_next, action, reward, done, infos)
+            infos_seen.append(infos[0])
+            obs = next_obs
+            if done[0]:
+                break
+    return buffer, infos_seen
+
+
+def test_relabelled_transitions_keep_collision_and_out_of_bounds_penalties():
+    buffer, infos = fill_buffer(copy_info_dict=True)
+    flags = [(i["collision"], i["out_of_bounds"]) for i in infos]
+    assert any(c for c, _ in flags) and any(o for _, o in flags), "scripted episodes must hit both"
+    n = buffer.size()
+    indices = np.repeat(np.arange(n), 8)
+    samples = buffer._get_virtual_samples(indices, np.zeros_like(indices))
+    rewards = samples.rewards.numpy().ravel()
+    env = buffer.env.envs[0].unwrapped
+    stored = buffer.infos[indices, 0]
+    assert all(set(i) == {"collision", "out_of_bounds"} for i in stored)  # the lean copy
+    for k, (reward, info) in enumerate(zip(rewards, stored, strict=True)):
+        if info["out_of_bounds"]:
+            assert reward == -100.0
+        elif info["collision"]:
+            assert reward == -10.0
+        expected = env.compute_reward(
+            samples.next_observations["achieved_goal"][k].numpy(),
+            samples.observations["desired_goal"][k].numpy(),
+            info,
+        )
+        assert reward == pytest.approx(float(expected))
+    # Relabelling really happened: many goals differ from the episodes' original goals.
+    original = np.array([i for i in buffer.next_observations["desired_goal"][indices, 0]])
+    assert (np.abs(samples.observations["desired_goal"].numpy() - original).max(axis=1) > 1e-6).mean() > 0.5
+
+
+def test_without_copied_infos_the_penalties_are_lost():
+    buffer, infos = fill_buffer(copy_info_dict=False)
+    assert any(i["collision"] for i in infos)
+    indices = np.arange(buffer.size())
+    assert all(i == {} for i in buffer.infos[indices, 0])  # nothing stored
+    samples = buffer._get_virtual_samples(indices, np.zeros_like(indices))
+    assert set(np.unique(samples.rewards.numpy())) <= {-1.0, 1.0}

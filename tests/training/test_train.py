@@ -1,0 +1,163 @@
+"""End-to-end training: smoke preset, save/load, determinism, kill-and-resume, a learning test."""
+
+import csv
+import os
+import pickle
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dasmr.envs import DASMRGoalEnv, EnvConfig
+from dasmr.training.checkpoint import latest_checkpoint
+from dasmr.training.config import AlgoConfig, LogConfig, NetworkConfig, RunConfig, apply_overrides
+from dasmr.training.loading import load_model, load_run_model
+from dasmr.training.presets import smoke
+from dasmr.training.rundir import load_run_config
+from dasmr.training.train import train
+
+
+def observations(n: int, seed: int = 0) -> list[dict[str, np.ndarray]]:
+    env = DASMRGoalEnv()
+    obs, _ = env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        out.append(obs)
+        obs, *_ = env.step(rng.uniform(-1, 1, 2))
+    env.close()
+    return out
+
+
+@pytest.fixture(scope="module")
+def smoke_run(tmp_path_factory) -> Path:
+    run_dir = tmp_path_factory.mktemp("runs") / "smoke"
+    result = train(smoke(), run_dir, progress=False)
+    assert result.finished and result.steps == 600
+    return run_dir
+
+
+def test_smoke_run_writes_everything(smoke_run):
+    for name in ("config.json", "versions.json", "model.zip", "progress.csv"):
+        assert (smoke_run / name).is_file(), name
+    assert any((smoke_run / "tb").rglob("events.out.tfevents*"))
+    assert load_run_config(smoke_run) == smoke()
+    with open(smoke_run / "progress.csv", newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    assert [int(r["episodes"]) for r in rows] == list(range(1, len(rows) + 1))
+    assert int(rows[-1]["steps"]) == 600
+
+
+def test_saved_model_reloads_without_buffer_and_predicts_identically(smoke_run):
+    model = load_run_model(smoke_run)  # no env, no replay buffer
+    assert model.replay_buffer.buffer_size == 1
+    checkpoint = latest_checkpoint(smoke_run)
+    again = load_model(checkpoint.model_path, "crossq")
+    for obs in observations(20):
+        a, _ = model.predict(obs, deterministic=True)
+        b, _ = again.predict(obs, deterministic=True)
+        assert a.shape == (2,) and np.array_equal(a, b)
+
+
+def test_existing_run_is_never_overwritten(smoke_run):
+    before = (smoke_run / "model.zip").stat().st_mtime_ns
+    with pytest.raises(FileExistsError, match="--resume"):
+        train(smoke(), smoke_run, progress=False)
+    assert (smoke_run / "model.zip").stat().st_mtime_ns == before
+
+
+def test_two_seeded_runs_give_identical_actions(tmp_path):
+    config = apply_overrides(smoke(), ["algo.total_timesteps=400"])
+    a = train(config, tmp_path / "a", progress=False)
+    b = train(config, tmp_path / "b", progress=False)
+    ma, mb = load_run_model(a.run_dir), load_run_model(b.run_dir)
+    for obs in observations(20, seed=3):
+        assert np.array_equal(ma.predict(obs, deterministic=True)[0], mb.predict(obs, deterministic=True)[0])
+
+
+def _start(run_dir: Path, *extra: str) -> subprocess.Popen:
+    cmd = [sys.executable, "-m", "dasmr.cli", "train", "--no-progress", *extra]
+    if "--resume" not in extra:
+        cmd += [
+            "--preset",
+            "smoke",
+            "--run-dir",
+            str(run_dir),
+            "--set",
+            "algo.total_timesteps=1500",
+            "--set",
+            "log.checkpoint_every_steps=300",
+        ]
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+
+
+def _wait_for_checkpoint(run_dir: Path, process: subprocess.Popen, timeout_s: float = 240) -> None:
+    deadline = time.monotonic() + timeout_s
+    while latest_checkpoint(run_dir) is None:
+        assert process.poll() is None, process.stdout.read().decode()
+        assert time.monotonic() < deadline, "no checkpoint appeared"
+        time.sleep(0.2)
+
+
+def _check_continuity(run_dir: Path, total: int) -> None:
+    with open(run_dir / "progress.csv", newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    steps = [int(r["steps"]) for r in rows]
+    assert steps == sorted(set(steps)), "CSV steps repeat or go backwards"
+    assert [int(r["episodes"]) for r in rows] == list(range(1, len(rows) + 1)), "CSV has gaps"
+    last = latest_checkpoint(run_dir)
+    assert last.step == total
+    assert load_model(last.model_path, "crossq").num_timesteps == total
+    with open(last.buffer_path, "rb") as handle:
+        buffer = pickle.load(handle)
+    assert buffer.size() == total  # every step stored once
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
+def test_killed_run_resumes_without_gaps_or_duplicates(tmp_path, sig):
+    run_dir = tmp_path / "run"
+    first = _start(run_dir)
+    _wait_for_checkpoint(run_dir, first)
+    os.kill(first.pid, sig)
+    code = first.wait(timeout=120)
+    output = first.stdout.read().decode()
+    if sig == signal.SIGINT:
+        assert code == 130, output
+        assert "resume with" in output
+    stopped_at = latest_checkpoint(run_dir).step
+    assert 0 < stopped_at < 1500
+    second = _start(run_dir, "--resume", str(run_dir))
+    assert second.wait(timeout=400) == 0, second.stdout.read().decode()
+    assert (run_dir / "model.zip").is_file()
+    _check_continuity(run_dir, 1500)
+
+
+def test_pipeline_learns_near_goals(tmp_path):
+    """CrossQ + HER on near goals (1 m ahead) must clearly beat chance within minutes."""
+    env_config = EnvConfig(goal_x_range_m=(0.6, 1.6), goal_y_range_m=(-0.5, 0.5), max_episode_steps=150)
+    config = RunConfig(
+        env=env_config,
+        algo=AlgoConfig(total_timesteps=6000, learning_starts=300, buffer_size=20_000, seed=1),
+        networks=NetworkConfig(actor_units=(64, 64), critic_units=(256, 256)),
+        log=LogConfig(checkpoint_every_steps=100_000),
+    )
+    start = time.monotonic()
+    result = train(config, tmp_path / "learn", progress=False)
+    assert time.monotonic() - start < 360
+    model = load_run_model(result.run_dir)
+    env = DASMRGoalEnv(env_config)
+    successes = 0
+    obs, _ = env.reset(seed=12345)
+    for _ in range(20):
+        for _ in range(env_config.max_episode_steps):
+            obs, _, terminated, truncated, info = env.step(model.predict(obs, deterministic=True)[0])
+            if terminated or truncated:
+                break
+        successes += info["is_success"]
+        obs, _ = env.reset()
+    env.close()
+    assert successes >= 12, f"only {successes}/20 near goals reached"
