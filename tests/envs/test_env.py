@@ -71,8 +71,8 @@ def test_step_reward_equals_compute_reward_single_and_batched(env):
 def test_reaching_the_goal_terminates_with_success(open_field_env):
     env = open_field_env
     env.reset(options={"goal": (1.5, 0.0)})
-    for step in range(400):
-        obs, reward, terminated, truncated, info = env.step(action_for(env, 0.5, 0.0))
+    for step in range(400):  # noqa: B007  (read after the loop)
+        _obs, reward, terminated, truncated, info = env.step(action_for(env, 0.5, 0.0))
         if terminated:
             break
     assert terminated and not truncated
@@ -94,7 +94,7 @@ def test_collision_penalised_and_spoils_success():
     env.reset(options={"goal": (1.9, 0.0)})
     collided_reward = None
     for _ in range(200):
-        _, reward, terminated, truncated, info = env.step(action_for(env, 0.5, 0.0))
+        _, reward, _terminated, _truncated, info = env.step(action_for(env, 0.5, 0.0))
         if info["collision"]:
             collided_reward = reward
             assert info["obstacle_distance"] < 0.05
@@ -124,7 +124,7 @@ def test_leaving_the_workspace_truncates_with_minus_100():
 def test_time_limit_truncates_at_800_steps(env):
     env.reset(seed=0)
     zero = np.zeros(2, dtype=np.float32)
-    for step in range(1, 801):
+    for step in range(1, 801):  # noqa: B007  (read after the loop)
         _, _, terminated, truncated, _ = env.step(zero)
         assert not terminated
         if truncated:
