@@ -33,6 +33,19 @@ def _train(args: argparse.Namespace) -> int:
     return 0 if result.finished else 130
 
 
+def _evaluate(args: argparse.Namespace) -> int:
+    from dasmr.evaluation.campaign import candidate_from_run, evaluate_candidates
+
+    if not args.runs:
+        raise ValueError("name at least one RUN_DIR to evaluate")
+    candidates = [candidate_from_run(Path(r)) for r in args.runs]
+    _, table = evaluate_candidates(candidates, Path(args.out), args.goals, args.episodes,
+                                   args.unseen_seed, args.goal_file)
+    print(table)
+    print(f"episodes, metrics.json and table.md written to {args.out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
     parser = argparse.ArgumentParser(prog="dasmr", description=__doc__)
@@ -53,6 +66,15 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--force", action="store_true", help="delete an existing run directory first")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     t.set_defaults(func=_train)
+
+    e = sub.add_parser("evaluate", help="evaluate runs on seen/unseen goals (the paper's Table II)")
+    e.add_argument("runs", nargs="*", metavar="RUN_DIR")
+    e.add_argument("--goals", default="both", help="seen | unseen | both (default: both)")
+    e.add_argument("--episodes", type=int, default=100, help="episodes per goal set (default 100)")
+    e.add_argument("--unseen-seed", type=int, default=2024, help="seed of the unseen goals")
+    e.add_argument("--goal-file", type=Path, help="also evaluate on goals from a CSV/JSON file")
+    e.add_argument("--out", default="reports/eval", help="output folder (default reports/eval)")
+    e.set_defaults(func=_evaluate)
     return parser
 
 

@@ -100,7 +100,8 @@ class DASMRGoalEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
     **Info**: ``is_success`` (goal reached with no collision and never outside the workspace so
     far), ``goal_reached``, ``collision`` (this step), ``out_of_bounds``, ``distance`` [m],
     ``obstacle_distance`` [m] (PyBullet closest points, read up to ``clearance_range_m``),
-    ``path_length`` [m] driven so far, each reward term as ``reward_<name>``, and the command
+    ``path_length`` [m] driven so far, ``steering`` (the four measured steering angles [rad],
+    front-left, front-right, rear-left, rear-right), each reward term as ``reward_<name>``, and the command
     actually applied after saturation (``command_v`` [m/s], ``command_omega`` [rad/s],
     ``steering_limited``, ``wheel_limited``).
     """
@@ -199,7 +200,7 @@ class DASMRGoalEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         terms = reward_module.reward_terms(self.config, distance, collision, out_of_bounds)
         reward = float(sum(terms.values()))
         # 5. terminated
-        reached = bool(goal_reached(distance, self.config.distance_threshold_m))
+        reached = goal_reached(distance, self.config.distance_threshold_m)
         terminated = self.config.terminate_on_success and reached
         # 6. truncated
         truncated = out_of_bounds or self._steps >= self.config.max_episode_steps
@@ -225,13 +226,13 @@ class DASMRGoalEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
 
     # -- parts of step ----------------------------------------------------------------------
     def _act(self, action: np.ndarray) -> SaturatedCommand:
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
-        if a.shape != (2,):
+        if np.shape(action) != (2,):
             raise ValueError(f"action must have shape (2,), got {np.shape(action)}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action {a.tolist()} contains NaN or infinity")
-        v = self._v_scale * min(1.0, max(-1.0, float(a[0])))
-        omega = self._omega_scale * min(1.0, max(-1.0, float(a[1])))
+        a0, a1 = float(action[0]), float(action[1])
+        if not (math.isfinite(a0) and math.isfinite(a1)):
+            raise ValueError(f"action {[a0, a1]} contains NaN or infinity")
+        v = self._v_scale * min(1.0, max(-1.0, a0))
+        omega = self._omega_scale * min(1.0, max(-1.0, a1))
         command, wheels = wheel_commands(self.config.robot, v, omega)
         self._steering_cmd = slew(self._steering_cmd, wheels.steering_rad, self._max_steering_change)
         self._spin_cmd = slew(self._spin_cmd, wheels.spin_rad_s, self._max_spin_change)
@@ -270,8 +271,12 @@ class DASMRGoalEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
 
     @staticmethod
     def _distance(obs: dict[str, np.ndarray]) -> float:
-        # From the float32 goals, exactly as compute_reward sees them.
-        return float(np.linalg.norm(obs["achieved_goal"] - obs["desired_goal"]))
+        # From the float32 goals with the operations of reward.goal_distance, so that the step
+        # reward equals compute_reward bit for bit.
+        o = obs["observation"]
+        dx = float(o[0]) - float(o[2])
+        dy = float(o[1]) - float(o[3])
+        return math.sqrt(dx * dx + dy * dy)
 
     def _info(
         self,
@@ -279,7 +284,7 @@ class DASMRGoalEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         distance: float,
         collision: bool,
         out_of_bounds: bool,
-        terms: dict[str, np.ndarray],
+        terms: dict[str, float],
         command: SaturatedCommand | None,
     ) -> dict[str, Any]:
         reached = bool(goal_reached(distance, self.config.distance_threshold_m))
@@ -291,6 +296,7 @@ class DASMRGoalEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             "distance": distance,
             "obstacle_distance": state.obstacle_distance_m,
             "path_length": self._path_length,
+            "steering": state.steering_rad,
         }
         for name, value in terms.items():
             info[f"reward_{name}"] = float(value)

@@ -30,43 +30,56 @@ from dasmr.envs.config import EnvConfig
 from dasmr.envs.success import goal_reached
 
 Info = Mapping[str, Any]
+Number = float | np.ndarray
+"""A distance or reward: one float (a live step) or an array (a batch)."""
+Flag = bool | np.ndarray
+"""A condition: one bool or a boolean array."""
 
 
-def out_of_bounds_term(config: EnvConfig, out_of_bounds: np.ndarray) -> np.ndarray:
+# The terms use arithmetic on booleans rather than np.where, so the same code scores one step on
+# plain Python numbers (fast, inside env.step) and batches on arrays (compute_reward).
+
+
+def out_of_bounds_term(config: EnvConfig, out_of_bounds: Flag) -> Number:
     """-100 where the centre left the workspace."""
-    return np.where(out_of_bounds, config.out_of_bounds_reward, 0.0)
+    return out_of_bounds * config.out_of_bounds_reward
 
 
-def collision_term(config: EnvConfig, collision: np.ndarray, out_of_bounds: np.ndarray) -> np.ndarray:
+def collision_term(config: EnvConfig, collision: Flag, out_of_bounds: Flag) -> Number:
     """-10 where the robot is within the collision margin (sparse: unless out of bounds)."""
     if config.reward_type == "dense":
-        return np.where(collision, config.collision_reward, 0.0)
-    return np.where(collision & ~out_of_bounds, config.collision_reward, 0.0)
+        return collision * config.collision_reward
+    return collision * (1 - out_of_bounds) * config.collision_reward
 
 
-def goal_term(
-    config: EnvConfig, distance: np.ndarray, collision: np.ndarray, out_of_bounds: np.ndarray
-) -> np.ndarray:
+def goal_term(config: EnvConfig, distance: Number, collision: Flag, out_of_bounds: Flag) -> Number:
     """Sparse: +1 within d_th, -1 otherwise, where no safety term applies. Dense: -distance."""
     if config.reward_type == "dense":
         return -distance
     reached = goal_reached(distance, config.distance_threshold_m)
-    value = np.where(reached, config.goal_reward, config.step_reward)
-    return np.where(collision | out_of_bounds, 0.0, value)
+    value = reached * config.goal_reward + (1 - reached) * config.step_reward
+    return value * (1 - (collision | out_of_bounds))
 
 
 def reward_terms(
-    config: EnvConfig, distance: np.ndarray, collision: np.ndarray, out_of_bounds: np.ndarray
-) -> dict[str, np.ndarray]:
+    config: EnvConfig, distance: Number, collision: Flag, out_of_bounds: Flag
+) -> dict[str, Number]:
     """Every reward term by name; the reward is their sum."""
-    distance = np.asarray(distance, dtype=np.float64)
-    collision = np.asarray(collision, dtype=bool)
-    out_of_bounds = np.asarray(out_of_bounds, dtype=bool)
     return {
         "goal": goal_term(config, distance, collision, out_of_bounds),
         "collision": collision_term(config, collision, out_of_bounds),
         "out_of_bounds": out_of_bounds_term(config, out_of_bounds),
     }
+
+
+def goal_distance(achieved_goal: np.ndarray, desired_goal: np.ndarray) -> np.ndarray:
+    """Euclidean distance over the last axis, in float64 whatever the inputs' precision.
+
+    The env computes its step distance with the same operations on the same float32 goals, so
+    the step reward and compute_reward agree bit for bit, even at the d_th boundary.
+    """
+    delta = np.asarray(achieved_goal, dtype=np.float64) - np.asarray(desired_goal, dtype=np.float64)
+    return np.sqrt(delta[..., 0] * delta[..., 0] + delta[..., 1] * delta[..., 1])
 
 
 def _flags(info: Info | Sequence[Info] | np.ndarray, key: str, shape: tuple[int, ...]) -> np.ndarray:
@@ -92,7 +105,7 @@ def compute_reward(
     The collision and out-of-bounds flags come from ``info`` (one dict, or one per row), since
     they depend on the robot's whole body and not on the goal.
     """
-    distance = np.linalg.norm(np.asarray(achieved_goal) - np.asarray(desired_goal), axis=-1)
+    distance = goal_distance(achieved_goal, desired_goal)
     shape = distance.shape
     terms = reward_terms(
         config, distance, _flags(info, "collision", shape), _flags(info, "out_of_bounds", shape)

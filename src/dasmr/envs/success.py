@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 
-def goal_reached(distance_m: np.ndarray | float, threshold_m: float) -> np.ndarray:
+def goal_reached(distance_m: np.ndarray | float, threshold_m: float) -> np.ndarray | bool:
     """The centre is within d_th of the goal (orientation ignored); elementwise for arrays."""
-    return np.asarray(distance_m) <= threshold_m
+    return distance_m <= threshold_m
 
 
 def is_success(reached: bool, collided: bool, left_workspace: bool) -> bool:

@@ -1,0 +1,83 @@
+"""``dasmr evaluate``: run directories and goal sets in, episodes, metrics and Table II out."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from dasmr.envs.config import EnvConfig
+from dasmr.evaluation.evaluate import GoalSetResult, evaluate_goal_set, table_markdown
+from dasmr.evaluation.goalsets import UNSEEN_SEED, load_goal_file, seen_goals, unseen_goals
+from dasmr.evaluation.rollout import Policy
+from dasmr.training.loading import load_run_model
+from dasmr.training.rundir import load_run_config
+
+TABLE = "table.md"
+GOAL_SETS = ("seen", "unseen", "both")
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """Something to evaluate: a label, a policy, the task it was trained for, its training seed."""
+
+    label: str
+    policy: Policy
+    env_config: EnvConfig
+    training_seed: int
+
+
+def candidate_from_run(run_dir: Path) -> Candidate:
+    """A run directory's model (final, else newest checkpoint) with its env config and seed."""
+    run_dir = Path(run_dir)
+    config = load_run_config(run_dir)
+    return Candidate(run_dir.name, load_run_model(run_dir), config.env, config.algo.seed)
+
+
+def goal_sets_for(
+    candidate: Candidate,
+    which: str,
+    episodes: int,
+    unseen_seed: int = UNSEEN_SEED,
+    goal_file: Path | None = None,
+) -> dict[str, list[tuple[float, float]]]:
+    """The goal sets to evaluate a candidate on, by name."""
+    if which not in GOAL_SETS:
+        raise ValueError(f"--goals must be one of {', '.join(GOAL_SETS)}, got {which!r}")
+    if episodes <= 0:
+        raise ValueError(f"--episodes must be positive, got {episodes}")
+    sets: dict[str, list[tuple[float, float]]] = {}
+    if which in ("seen", "both"):
+        sets["seen"] = seen_goals(candidate.env_config, candidate.training_seed, episodes)
+    if which in ("unseen", "both"):
+        sets["unseen"] = unseen_goals(candidate.env_config, episodes, unseen_seed)
+    if goal_file is not None:
+        sets[Path(goal_file).stem] = load_goal_file(goal_file, candidate.env_config)
+    return sets
+
+
+def evaluate_candidates(
+    candidates: Sequence[Candidate],
+    out: Path,
+    which: str = "both",
+    episodes: int = 100,
+    unseen_seed: int = UNSEEN_SEED,
+    goal_file: Path | None = None,
+) -> tuple[list[GoalSetResult], str]:
+    """Evaluate every candidate on every goal set; write ``out/<label>/<set>/`` and the table."""
+    labels = [c.label for c in candidates]
+    if len(set(labels)) != len(labels):
+        raise ValueError(f"two candidates share a label ({labels}); rename a run directory")
+    results = []
+    for candidate in candidates:
+        for name, goals in goal_sets_for(candidate, which, episodes, unseen_seed, goal_file).items():
+            results.append(
+                evaluate_goal_set(
+                    candidate.policy, candidate.env_config, goals, Path(out) / candidate.label / name,
+                    candidate.label, name,
+                )
+            )
+    table = table_markdown(results)
+    Path(out).mkdir(parents=True, exist_ok=True)
+    (Path(out) / TABLE).write_text(table)
+    return results, table

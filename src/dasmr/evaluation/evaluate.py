@@ -1,0 +1,121 @@
+"""Evaluate policies on goal sets: record episodes, compute metrics, write the paper's Table II."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from gymnasium import spaces
+
+from dasmr.envs.config import EnvConfig
+from dasmr.envs.dasmr_env import DASMRGoalEnv
+from dasmr.evaluation.episode import EpisodeRecord
+from dasmr.evaluation.metrics import summarize
+from dasmr.evaluation.rollout import Policy, run_episodes
+
+METRICS = "metrics.json"
+EPISODES = "episodes"
+
+PAPER_ROWS = (
+    ("Standard DRL (paper)", "seen", 29.0, 0.33, 0.19, 0.17),
+    ("Standard DRL (paper)", "unseen", 24.0, 0.43, 0.40, 0.14),
+    ("Ours (paper)", "seen", 97.0, 0.17, 0.21, 0.90),
+    ("Ours (paper)", "unseen", 95.0, 0.15, 0.13, 0.87),
+)
+"""Table II of the paper: approach, goal set, SR [%], AE mean and sigma [m], SPL."""
+
+
+@dataclass(frozen=True)
+class GoalSetResult:
+    """Metrics of one policy on one goal set, and where its episodes were written."""
+
+    label: str
+    goal_set: str
+    metrics: dict[str, object]
+    folder: Path
+
+
+def check_spaces(policy: Policy, env: DASMRGoalEnv, name: str) -> None:
+    """Refuse a model trained for other observation or action spaces than the env's."""
+    for attr in ("observation_space", "action_space"):
+        expected = getattr(env, attr)
+        actual = getattr(policy, attr, None)
+        if actual is None:
+            continue
+        if not _same_space(actual, expected):
+            raise ValueError(
+                f"{name}: the model's {attr} {actual} does not match the env's {expected}; was it "
+                "trained on another task or env version?"
+            )
+
+
+def _same_space(a: spaces.Space, b: spaces.Space) -> bool:
+    if isinstance(a, spaces.Dict) and isinstance(b, spaces.Dict):
+        return set(a.spaces) == set(b.spaces) and all(_same_space(a[k], b[k]) for k in a.spaces)
+    return getattr(a, "shape", None) == getattr(b, "shape", None) and type(a) is type(b)
+
+
+def evaluate_goal_set(
+    policy: Policy,
+    env_config: EnvConfig,
+    goals: Sequence[tuple[float, float]],
+    folder: Path,
+    label: str,
+    goal_set: str,
+    reference_lengths: Sequence[float] | None = None,
+) -> GoalSetResult:
+    """Roll out ``policy`` to every goal; write each episode and ``metrics.json`` to ``folder``."""
+    env = DASMRGoalEnv(env_config)
+    try:
+        check_spaces(policy, env, label)
+        episodes = run_episodes(env, policy, goals)
+    finally:
+        env.close()
+    save_episodes(episodes, folder / EPISODES)
+    metrics = {"label": label, "goal_set": goal_set, **summarize(episodes, reference_lengths)}
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / METRICS).write_text(json.dumps(metrics, indent=2))
+    return GoalSetResult(label, goal_set, metrics, folder)
+
+
+def save_episodes(episodes: Sequence[EpisodeRecord], folder: Path) -> None:
+    """Write episodes as ``episode_000.npz``, ``episode_001.npz``, ... (replacing older ones)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    for old in folder.glob("episode_*.npz"):
+        old.unlink()
+    for i, episode in enumerate(episodes):
+        episode.save(folder / f"episode_{i:03d}.npz")
+
+
+def load_episodes(folder: Path) -> list[EpisodeRecord]:
+    """Episodes of a goal-set folder (the folder itself or its ``episodes/``)."""
+    folder = Path(folder)
+    if (folder / EPISODES).is_dir():
+        folder = folder / EPISODES
+    files = sorted(folder.glob("episode_*.npz"))
+    if not files:
+        raise FileNotFoundError(f"no episode_*.npz files in {folder}: run dasmr evaluate first")
+    return [EpisodeRecord.load(f) for f in files]
+
+
+def table_markdown(results: Sequence[GoalSetResult], with_paper: bool = True) -> str:
+    """Table II: SR [%] with its 95 % interval, AE (sigma) [m], SPL, and collision rate."""
+    feasible = any("spl_feasible" in r.metrics for r in results)
+    header = "| Approach | Goals | SR % [95 % CI] | AE (σ) m | SPL |" + (" SPL feasible |" if feasible else "")
+    header += " Collisions % | Episodes |"
+    lines = [header, "|" + "---|" * (header.count("|") - 1)]
+    if with_paper:
+        for name, goal_set, sr, ae, sigma, spl in PAPER_ROWS:
+            row = f"| {name} | {goal_set} | {sr:.0f} | {ae:.2f} ({sigma:.2f}) | {spl:.2f} |"
+            lines.append(row + (" – |" if feasible else "") + " – | – |")
+    for r in results:
+        m = r.metrics
+        low, high = m["success_rate_ci95"]
+        row = (f"| {r.label} | {r.goal_set} | {m['success_rate']:.1f} [{low:.1f}, {high:.1f}] | "
+               f"{m['ae_mean']:.3f} ({m['ae_std']:.3f}) | {m['spl']:.3f} |")
+        if feasible:
+            row += f" {m['spl_feasible']:.3f} |" if "spl_feasible" in m else " – |"
+        lines.append(row + f" {m['collision_rate']:.1f} | {m['episodes']} |")
+    return "\n".join(lines) + "\n"

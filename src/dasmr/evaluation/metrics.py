@@ -1,0 +1,116 @@
+"""Evaluation metrics: pure functions of recorded episodes.
+
+Success follows :func:`dasmr.envs.success.is_success`: the centre came within d_th of the goal
+within the step limit, with no collision step and never outside the workspace before (a collision
+or leaving P is a failure even if the goal is reached afterwards).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from dasmr.envs.success import goal_reached, is_success
+from dasmr.evaluation.episode import EpisodeRecord
+
+REVERSAL_DEADBAND_M_S = 0.02
+"""Speeds within this of zero count as standing still when counting direction reversals."""
+
+
+def success_step(e: EpisodeRecord) -> int | None:
+    """The first step at which the episode succeeded, or None if it never did."""
+    reached = goal_reached(e.distance[1:], e.distance_threshold_m)
+    collided = np.cumsum(e.collision) > 0
+    left = np.cumsum(e.out_of_bounds) > 0
+    hits = np.flatnonzero(reached)
+    if hits.size == 0:
+        return None
+    # Only the first arrival counts: if a collision spoilt it, it spoils every later one too.
+    t = int(hits[0])
+    return t + 1 if is_success(True, bool(collided[t]), bool(left[t])) else None
+
+
+def succeeded(e: EpisodeRecord) -> bool:
+    """Whether the episode is a success."""
+    return success_step(e) is not None
+
+
+def path_length(e: EpisodeRecord) -> float:
+    """Length of the path of the centre [m]."""
+    return float(np.hypot(np.diff(e.x), np.diff(e.y)).sum())
+
+
+def straight_line_length(e: EpisodeRecord) -> float:
+    """Start-goal distance [m]: the paper's reference length for SPL."""
+    return float(np.hypot(*(e.goal - e.start)))
+
+
+def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """95 % Wilson score interval of a success proportion, in [0, 1]."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = successes / n
+    denominator = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / denominator
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denominator
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def spl(episodes: Sequence[EpisodeRecord], reference_lengths: Sequence[float] | None = None) -> float:
+    """Success weighted by path length (Anderson et al. 2018): mean of S_i l_i / max(p_i, l_i).
+
+    l_i is the straight-line start-goal distance unless ``reference_lengths`` gives another
+    (e.g. the shortest feasible path of a planner).
+    """
+    if not episodes:
+        return math.nan
+    if reference_lengths is None:
+        reference_lengths = [straight_line_length(e) for e in episodes]
+    if len(reference_lengths) != len(episodes):
+        raise ValueError("need one reference length per episode")
+    total = 0.0
+    for e, l_ref in zip(episodes, reference_lengths, strict=True):
+        if succeeded(e):
+            total += l_ref / max(path_length(e), l_ref)
+    return total / len(episodes)
+
+
+def direction_reversals(e: EpisodeRecord) -> int:
+    """Forward/backward switches of the centre's motion (a maneuvering robot's signature)."""
+    moving = e.speed[np.abs(e.speed) > REVERSAL_DEADBAND_M_S]
+    return int(np.count_nonzero(np.diff(np.sign(moving)) != 0))
+
+
+def summarize(
+    episodes: Sequence[EpisodeRecord], reference_lengths: Sequence[float] | None = None
+) -> dict[str, object]:
+    """Every metric of a goal set, as written to ``metrics.json``."""
+    n = len(episodes)
+    if n == 0:
+        raise ValueError("no episodes to summarise")
+    wins = [succeeded(e) for e in episodes]
+    k = sum(wins)
+    final = np.array([e.distance[-1] for e in episodes])
+    low, high = wilson_interval(k, n)
+    times = [success_step(e) * e.dt_s for e, w in zip(episodes, wins, strict=True) if w]
+    out: dict[str, object] = {
+        "episodes": n,
+        "success_rate": 100.0 * k / n,
+        "success_rate_ci95": [100.0 * low, 100.0 * high],
+        "ae_mean": float(final.mean()),
+        "ae_std": float(final.std()),
+        "spl": spl(episodes),
+        "collision_rate": 100.0 * float(np.mean([e.collision.any() for e in episodes])),
+        "out_of_bounds_rate": 100.0 * float(np.mean([e.out_of_bounds.any() for e in episodes])),
+        "min_clearance_m": float(min(e.clearance.min() for e in episodes)),
+        "mean_min_clearance_m": float(np.mean([e.clearance.min() for e in episodes])),
+        "time_to_goal_s": float(np.mean(times)) if times else math.nan,
+        "mean_path_length_m": float(np.mean([path_length(e) for e in episodes])),
+        "direction_reversals": float(np.mean([direction_reversals(e) for e in episodes])),
+        "goals": [[float(e.goal[0]), float(e.goal[1])] for e in episodes],
+    }
+    if reference_lengths is not None:
+        out["spl_feasible"] = spl(episodes, reference_lengths)
+    return out

@@ -1,0 +1,111 @@
+"""Metric definitions on hand-made episodes."""
+
+import math
+
+import numpy as np
+import pytest
+
+from dasmr.evaluation.episode import EpisodeRecord
+from dasmr.evaluation.metrics import (
+    direction_reversals,
+    path_length,
+    spl,
+    success_step,
+    succeeded,
+    summarize,
+    wilson_interval,
+)
+
+
+def episode(xs, ys, goal=(1.0, 0.0), collision_at=None, oob_at=None, speed=None, clearance=None):
+    xs, ys = np.asarray(xs, float), np.asarray(ys, float)
+    n = len(xs) - 1
+    distance = np.hypot(xs - goal[0], ys - goal[1])
+    collision = np.zeros(n, bool)
+    oob = np.zeros(n, bool)
+    if collision_at is not None:
+        collision[collision_at - 1] = True
+    if oob_at is not None:
+        oob[oob_at - 1] = True
+    return EpisodeRecord(
+        goal=np.array(goal), distance_threshold_m=0.15, dt_s=0.025, max_steps=800, x=xs, y=ys,
+        yaw=np.zeros(n + 1), speed=np.ones(n + 1) if speed is None else np.asarray(speed, float),
+        steering=np.zeros((n + 1, 4)),
+        clearance=np.full(n + 1, 0.3) if clearance is None else np.asarray(clearance, float),
+        distance=distance, action=np.zeros((n, 2)), command_v=np.zeros(n), command_omega=np.zeros(n),
+        reward=np.zeros(n), collision=collision, out_of_bounds=oob,
+    )
+
+
+STRAIGHT = episode([0.0, 0.3, 0.6, 0.9], [0, 0, 0, 0])  # reaches 0.1 m from the goal at step 3
+
+
+def test_straight_success():
+    assert success_step(STRAIGHT) == 3 and succeeded(STRAIGHT)
+    assert path_length(STRAIGHT) == pytest.approx(0.9)
+    # l = 1.0, p = 0.9: capped at 1 by max(p, l)
+    assert spl([STRAIGHT]) == pytest.approx(1.0)
+
+
+def test_detour_lowers_spl():
+    detour = episode([0.0, 0.0, 1.0, 1.0], [0.0, 1.0, 1.0, 0.05])
+    assert succeeded(detour)
+    assert spl([detour]) == pytest.approx(1.0 / 2.95)
+    assert spl([detour, STRAIGHT]) == pytest.approx((1.0 / 2.95 + 1.0) / 2)
+    assert spl([detour], reference_lengths=[2.0]) == pytest.approx(2.0 / 2.95)
+
+
+def test_collision_before_reaching_is_failure_even_if_reached_later():
+    e = episode([0.0, 0.3, 0.6, 0.9], [0, 0, 0, 0], collision_at=1)
+    assert not succeeded(e) and spl([e]) == 0.0
+
+
+def test_collision_after_success_does_not_undo_it():
+    e = episode([0.0, 0.9, 0.9], [0, 0, 0], collision_at=2)
+    assert success_step(e) == 1
+
+
+def test_leaving_workspace_is_failure():
+    e = episode([0.0, 0.5, 0.9], [0, 0, 0], oob_at=1)
+    assert not succeeded(e)
+
+
+def test_never_reached():
+    e = episode([0.0, 0.2, 0.4], [0, 0, 0])
+    assert success_step(e) is None
+
+
+def test_wilson_interval_known_values():
+    low, high = wilson_interval(97, 100)
+    assert low == pytest.approx(0.9155, abs=1e-3) and high == pytest.approx(0.9897, abs=1e-3)
+    assert wilson_interval(0, 10)[0] == 0.0 and wilson_interval(10, 10)[1] == pytest.approx(1.0)
+
+
+def test_direction_reversals_ignore_standstill():
+    e = episode([0, 0, 0, 0, 0, 0, 0], [0] * 7, speed=[0.0, 0.3, 0.01, -0.2, -0.3, 0.0, 0.4])
+    assert direction_reversals(e) == 2
+
+
+def test_summary_keys_and_values():
+    far = episode([0.0, 0.2], [0.0, 0.0])  # final distance 0.8
+    m = summarize([STRAIGHT, far])
+    assert m["success_rate"] == 50.0
+    assert m["ae_mean"] == pytest.approx((0.1 + 0.8) / 2)
+    assert m["ae_std"] == pytest.approx(0.35)
+    assert m["spl"] == pytest.approx(0.5)
+    assert m["collision_rate"] == 0.0 and m["episodes"] == 2
+    assert m["time_to_goal_s"] == pytest.approx(3 * 0.025)
+    low, high = m["success_rate_ci95"]
+    assert low < 50 < high
+    assert m["goals"] == [[1.0, 0.0], [1.0, 0.0]]
+    assert "spl_feasible" not in m
+    assert summarize([STRAIGHT], reference_lengths=[0.5])["spl_feasible"] == pytest.approx(0.5 / 0.9)
+    with pytest.raises(ValueError):
+        summarize([])
+    assert math.isnan(summarize([far])["time_to_goal_s"])
+
+
+def test_record_round_trips(tmp_path):
+    STRAIGHT.save(tmp_path / "e.npz")
+    again = EpisodeRecord.load(tmp_path / "e.npz")
+    assert np.array_equal(again.x, STRAIGHT.x) and again.dt_s == 0.025 and again.max_steps == 800
