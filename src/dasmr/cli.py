@@ -39,10 +39,62 @@ def _evaluate(args: argparse.Namespace) -> int:
     if not args.runs:
         raise ValueError("name at least one RUN_DIR to evaluate")
     candidates = [candidate_from_run(Path(r)) for r in args.runs]
-    _, table = evaluate_candidates(candidates, Path(args.out), args.goals, args.episodes,
-                                   args.unseen_seed, args.goal_file)
+    _, table = evaluate_candidates(
+        candidates, Path(args.out), args.goals, args.episodes, args.unseen_seed, args.goal_file, args.grid
+    )
     print(table)
     print(f"episodes, metrics.json and table.md written to {args.out}")
+    return 0
+
+
+def _plot(args: argparse.Namespace) -> int:
+    if args.kind == "icr":
+        from dasmr.plotting.icr import plot_icr
+        from dasmr.robot.params import RobotParams
+
+        out = plot_icr(RobotParams(), args.v, args.omega, Path(args.out or "icr.png"))
+    elif args.kind == "curves":
+        from dasmr.plotting.curves import plot_curves
+
+        out = plot_curves([Path(p) for p in args.paths], Path(args.out or "curves.png"))
+    else:
+        from dasmr.evaluation.evaluate import load_goal_set
+
+        if len(args.paths) != 1:
+            raise ValueError(f"plot {args.kind} takes one evaluated goal-set folder")
+        episodes, env_config = load_goal_set(Path(args.paths[0]))
+        default = Path(args.paths[0]) / f"{args.kind}.png"
+        if args.kind == "goalmap":
+            from dasmr.plotting.goalmap import plot_goalmap
+
+            out = plot_goalmap(episodes, env_config, Path(args.out or default))
+        else:
+            from dasmr.plotting.trajectories import plot_episodes, plot_overlay
+
+            if args.overlay:
+                out = plot_overlay(episodes, env_config, Path(args.out or default))
+            else:
+                chosen = [episodes[i] for i in _indices(args.episodes, len(episodes))]
+                out = plot_episodes(chosen, env_config, Path(args.out or default))
+    print(f"wrote {out}")
+    return 0
+
+
+def _indices(text: str, count: int) -> list[int]:
+    indices = [int(i) for i in text.split(",") if i.strip()]
+    bad = [i for i in indices if not 0 <= i < count]
+    if bad or not indices:
+        raise ValueError(f"--episodes must list indices in 0..{count - 1}, got {text!r}")
+    return indices
+
+
+def _render(args: argparse.Namespace) -> int:
+    from dasmr.evaluation.campaign import candidate_from_run
+    from dasmr.evaluation.video import render_episode
+
+    candidate = candidate_from_run(Path(args.run))
+    out, summary = render_episode(candidate.policy, candidate.env_config, tuple(args.goal), Path(args.out))
+    print(f"wrote {out}: {summary}")
     return 0
 
 
@@ -69,12 +121,36 @@ def build_parser() -> argparse.ArgumentParser:
 
     e = sub.add_parser("evaluate", help="evaluate runs on seen/unseen goals (the paper's Table II)")
     e.add_argument("runs", nargs="*", metavar="RUN_DIR")
-    e.add_argument("--goals", default="both", help="seen | unseen | both (default: both)")
+    e.add_argument("--goals", default="both", help="seen | unseen | both | none (default: both)")
     e.add_argument("--episodes", type=int, default=100, help="episodes per goal set (default 100)")
     e.add_argument("--unseen-seed", type=int, default=2024, help="seed of the unseen goals")
     e.add_argument("--goal-file", type=Path, help="also evaluate on goals from a CSV/JSON file")
     e.add_argument("--out", default="reports/eval", help="output folder (default reports/eval)")
+    e.add_argument(
+        "--grid",
+        type=float,
+        metavar="SPACING_M",
+        help="also evaluate a grid of goals over the goal region and a margin",
+    )
     e.set_defaults(func=_evaluate)
+
+    p = sub.add_parser("plot", help="figures from saved results (never runs the simulator)")
+    p.add_argument("kind", choices=["trajectories", "icr", "curves", "goalmap"])
+    p.add_argument(
+        "paths", nargs="*", help="trajectories/goalmap: an evaluated goal-set folder; curves: run directories"
+    )
+    p.add_argument("--v", type=float, default=0.5, help="icr: speed command [m/s]")
+    p.add_argument("--omega", type=float, default=0.5, help="icr: yaw-rate command [rad/s]")
+    p.add_argument("--episodes", default="0,1,2", help="trajectories: episode indices (0,1,2)")
+    p.add_argument("--overlay", action="store_true", help="trajectories: all paths in one panel")
+    p.add_argument("--out", help="output file (.png, .svg or .pdf)")
+    p.set_defaults(func=_plot)
+
+    r = sub.add_parser("render", help="headless video of one episode")
+    r.add_argument("run", metavar="RUN_DIR")
+    r.add_argument("--goal", type=float, nargs=2, required=True, metavar=("X", "Y"))
+    r.add_argument("--out", default="episode.gif", help="episode.gif or episode.mp4")
+    r.set_defaults(func=_render)
     return parser
 
 

@@ -34,8 +34,14 @@ def test_goal_files(tmp_path):
 
 @pytest.mark.parametrize(
     ("content", "message"),
-    [("", "empty"), ("x,y\n", "no goals"), ("1.0\n", "two numbers"), ("a,b\n1,x\n", "two numbers"),
-     ("9.0, 1.0\n", "outside the workspace"), ("0.0, 1.0\n", "obstacle")],
+    [
+        ("", "empty"),
+        ("x,y\n", "no goals"),
+        ("1.0\n", "two numbers"),
+        ("a,b\n1,x\n", "two numbers"),
+        ("9.0, 1.0\n", "outside the workspace"),
+        ("0.0, 1.0\n", "obstacle"),
+    ],
 )
 def test_bad_goal_files_are_explained(tmp_path, content, message):
     path = tmp_path / "g.csv"

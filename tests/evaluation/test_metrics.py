@@ -10,8 +10,8 @@ from dasmr.evaluation.metrics import (
     direction_reversals,
     path_length,
     spl,
-    success_step,
     succeeded,
+    success_step,
     summarize,
     wilson_interval,
 )
@@ -28,12 +28,23 @@ def episode(xs, ys, goal=(1.0, 0.0), collision_at=None, oob_at=None, speed=None,
     if oob_at is not None:
         oob[oob_at - 1] = True
     return EpisodeRecord(
-        goal=np.array(goal), distance_threshold_m=0.15, dt_s=0.025, max_steps=800, x=xs, y=ys,
-        yaw=np.zeros(n + 1), speed=np.ones(n + 1) if speed is None else np.asarray(speed, float),
+        goal=np.array(goal),
+        distance_threshold_m=0.15,
+        dt_s=0.025,
+        max_steps=800,
+        x=xs,
+        y=ys,
+        yaw=np.zeros(n + 1),
+        speed=np.ones(n + 1) if speed is None else np.asarray(speed, float),
         steering=np.zeros((n + 1, 4)),
         clearance=np.full(n + 1, 0.3) if clearance is None else np.asarray(clearance, float),
-        distance=distance, action=np.zeros((n, 2)), command_v=np.zeros(n), command_omega=np.zeros(n),
-        reward=np.zeros(n), collision=collision, out_of_bounds=oob,
+        distance=distance,
+        action=np.zeros((n, 2)),
+        command_v=np.zeros(n),
+        command_omega=np.zeros(n),
+        reward=np.zeros(n),
+        collision=collision,
+        out_of_bounds=oob,
     )
 
 

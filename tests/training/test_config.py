@@ -2,7 +2,8 @@ import json
 
 import pytest
 
-from dasmr.training.config import RunConfig, apply_overrides, from_dict, to_dict
+from dasmr.configio import from_dict, to_dict
+from dasmr.training.config import RunConfig, apply_overrides
 from dasmr.training.presets import PRESETS, preset
 
 
@@ -62,6 +63,7 @@ def test_overrides_are_typed():
         ("algo.gamma=1.5", "gamma"),
         ("networks.critic_units=[]", "critic_units"),
         ("algo.algorithm=ppo", "algorithm"),
+        ("env.reward_type=shaped", "reward_type"),
         ("env.distance_threshold_m=-1", "distance_threshold_m"),
         ("her.copy_info_dict=1", "true or false"),
         ("algo.batch_size", "section.field=value"),

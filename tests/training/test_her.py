@@ -83,3 +83,15 @@ def test_without_copied_infos_the_penalties_are_lost():
     assert all(i == {} for i in buffer.infos[indices, 0])  # nothing stored
     samples = buffer._get_virtual_samples(indices, np.zeros_like(indices))
     assert set(np.unique(samples.rewards.numpy())) <= {-1.0, 1.0}
+
+
+def test_goal_inside_the_state_is_relabelled_too():
+    buffer, _ = fill_buffer(copy_info_dict=True)
+    indices = np.arange(buffer.size())
+    samples = buffer._get_virtual_samples(indices, np.zeros_like(indices))
+    for obs in (samples.observations, samples.next_observations):
+        assert np.array_equal(obs["observation"][:, 2:4].numpy(), obs["desired_goal"].numpy())
+    buffer.goal_in_observation = None
+    plain = buffer._get_virtual_samples(indices, np.zeros_like(indices))
+    state_goal = plain.observations["observation"][:, 2:4].numpy()
+    assert not np.array_equal(state_goal, plain.observations["desired_goal"].numpy())

@@ -8,13 +8,19 @@ from pathlib import Path
 
 from dasmr.envs.config import EnvConfig
 from dasmr.evaluation.evaluate import GoalSetResult, evaluate_goal_set, table_markdown
-from dasmr.evaluation.goalsets import UNSEEN_SEED, load_goal_file, seen_goals, unseen_goals
+from dasmr.evaluation.goalsets import (
+    UNSEEN_SEED,
+    grid_goals,
+    load_goal_file,
+    seen_goals,
+    unseen_goals,
+)
 from dasmr.evaluation.rollout import Policy
 from dasmr.training.loading import load_run_model
 from dasmr.training.rundir import load_run_config
 
 TABLE = "table.md"
-GOAL_SETS = ("seen", "unseen", "both")
+GOAL_SETS = ("seen", "unseen", "both", "none")
 
 
 @dataclass(frozen=True)
@@ -40,8 +46,9 @@ def goal_sets_for(
     episodes: int,
     unseen_seed: int = UNSEEN_SEED,
     goal_file: Path | None = None,
+    grid_spacing_m: float | None = None,
 ) -> dict[str, list[tuple[float, float]]]:
-    """The goal sets to evaluate a candidate on, by name."""
+    """The goal sets to evaluate a candidate on, by name ("none" skips seen and unseen)."""
     if which not in GOAL_SETS:
         raise ValueError(f"--goals must be one of {', '.join(GOAL_SETS)}, got {which!r}")
     if episodes <= 0:
@@ -53,6 +60,10 @@ def goal_sets_for(
         sets["unseen"] = unseen_goals(candidate.env_config, episodes, unseen_seed)
     if goal_file is not None:
         sets[Path(goal_file).stem] = load_goal_file(goal_file, candidate.env_config)
+    if grid_spacing_m is not None:
+        sets["grid"] = grid_goals(candidate.env_config, grid_spacing_m)[0]
+    if not sets:
+        raise ValueError("no goal set chosen: use --goals seen|unseen|both, --goal-file or --grid")
     return sets
 
 
@@ -63,6 +74,7 @@ def evaluate_candidates(
     episodes: int = 100,
     unseen_seed: int = UNSEEN_SEED,
     goal_file: Path | None = None,
+    grid_spacing_m: float | None = None,
 ) -> tuple[list[GoalSetResult], str]:
     """Evaluate every candidate on every goal set; write ``out/<label>/<set>/`` and the table."""
     labels = [c.label for c in candidates]
@@ -70,11 +82,16 @@ def evaluate_candidates(
         raise ValueError(f"two candidates share a label ({labels}); rename a run directory")
     results = []
     for candidate in candidates:
-        for name, goals in goal_sets_for(candidate, which, episodes, unseen_seed, goal_file).items():
+        sets = goal_sets_for(candidate, which, episodes, unseen_seed, goal_file, grid_spacing_m)
+        for name, goals in sets.items():
             results.append(
                 evaluate_goal_set(
-                    candidate.policy, candidate.env_config, goals, Path(out) / candidate.label / name,
-                    candidate.label, name,
+                    candidate.policy,
+                    candidate.env_config,
+                    goals,
+                    Path(out) / candidate.label / name,
+                    candidate.label,
+                    name,
                 )
             )
     table = table_markdown(results)

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from gymnasium import spaces
 
+from dasmr.configio import read_json, write_json
 from dasmr.envs.config import EnvConfig
 from dasmr.envs.dasmr_env import DASMRGoalEnv
 from dasmr.evaluation.episode import EpisodeRecord
@@ -17,6 +18,7 @@ from dasmr.evaluation.rollout import Policy, run_episodes
 
 METRICS = "metrics.json"
 EPISODES = "episodes"
+ENV_CONFIG = "env_config.json"
 
 PAPER_ROWS = (
     ("Standard DRL (paper)", "seen", 29.0, 0.33, 0.19, 0.17),
@@ -76,6 +78,7 @@ def evaluate_goal_set(
     save_episodes(episodes, folder / EPISODES)
     metrics = {"label": label, "goal_set": goal_set, **summarize(episodes, reference_lengths)}
     folder.mkdir(parents=True, exist_ok=True)
+    write_json(folder / ENV_CONFIG, env_config)
     (folder / METRICS).write_text(json.dumps(metrics, indent=2))
     return GoalSetResult(label, goal_set, metrics, folder)
 
@@ -100,10 +103,18 @@ def load_episodes(folder: Path) -> list[EpisodeRecord]:
     return [EpisodeRecord.load(f) for f in files]
 
 
+def load_goal_set(folder: Path) -> tuple[list[EpisodeRecord], EnvConfig]:
+    """Episodes of an evaluated goal set and the env config they were recorded with."""
+    folder = Path(folder)
+    return load_episodes(folder), read_json(folder / ENV_CONFIG, EnvConfig)
+
+
 def table_markdown(results: Sequence[GoalSetResult], with_paper: bool = True) -> str:
     """Table II: SR [%] with its 95 % interval, AE (sigma) [m], SPL, and collision rate."""
     feasible = any("spl_feasible" in r.metrics for r in results)
-    header = "| Approach | Goals | SR % [95 % CI] | AE (σ) m | SPL |" + (" SPL feasible |" if feasible else "")
+    header = "| Approach | Goals | SR % [95 % CI] | AE (σ) m | SPL |" + (
+        " SPL feasible |" if feasible else ""
+    )
     header += " Collisions % | Episodes |"
     lines = [header, "|" + "---|" * (header.count("|") - 1)]
     if with_paper:
@@ -113,8 +124,10 @@ def table_markdown(results: Sequence[GoalSetResult], with_paper: bool = True) ->
     for r in results:
         m = r.metrics
         low, high = m["success_rate_ci95"]
-        row = (f"| {r.label} | {r.goal_set} | {m['success_rate']:.1f} [{low:.1f}, {high:.1f}] | "
-               f"{m['ae_mean']:.3f} ({m['ae_std']:.3f}) | {m['spl']:.3f} |")
+        row = (
+            f"| {r.label} | {r.goal_set} | {m['success_rate']:.1f} [{low:.1f}, {high:.1f}] | "
+            f"{m['ae_mean']:.3f} ({m['ae_std']:.3f}) | {m['spl']:.3f} |"
+        )
         if feasible:
             row += f" {m['spl_feasible']:.3f} |" if "spl_feasible" in m else " – |"
         lines.append(row + f" {m['collision_rate']:.1f} | {m['episodes']} |")

@@ -42,8 +42,16 @@ def rollout(env: DASMRGoalEnv, policy: Policy, goal: Sequence[float]) -> Episode
         action = np.asarray(action, dtype=np.float32).reshape(2)
         obs, reward, terminated, truncated, info = env.step(action)
         states.append(_state_row(obs, info))
-        steps.append((action, info["command_v"], info["command_omega"], reward, info["collision"],
-                      info["out_of_bounds"]))
+        steps.append(
+            (
+                action,
+                info["command_v"],
+                info["command_omega"],
+                reward,
+                info["collision"],
+                info["out_of_bounds"],
+            )
+        )
         if terminated or truncated:
             break
     columns = list(zip(*states, strict=True))
@@ -76,8 +84,6 @@ def _state_row(obs: dict[str, np.ndarray], info: dict[str, Any]) -> tuple:
     return (o[0], o[1], o[4], speed, info["steering"], info["obstacle_distance"], info["distance"])
 
 
-def run_episodes(
-    env: DASMRGoalEnv, policy: Policy, goals: Sequence[Sequence[float]]
-) -> list[EpisodeRecord]:
+def run_episodes(env: DASMRGoalEnv, policy: Policy, goals: Sequence[Sequence[float]]) -> list[EpisodeRecord]:
     """One recorded episode per goal, in order."""
     return [rollout(env, policy, goal) for goal in goals]

@@ -6,14 +6,13 @@ holds one of each, and every run writes its fully resolved RunConfig to ``config
 
 from __future__ import annotations
 
-import dataclasses
+import json
 import math
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Literal
 
+from dasmr.configio import from_dict, to_dict
 from dasmr.envs.config import EnvConfig
-from dasmr.robot.params import RobotParams
-from dasmr.sim.scene import SceneConfig
 
 Algorithm = Literal["crossq", "sac"]
 GoalStrategy = Literal["future", "final", "episode"]
@@ -41,6 +40,8 @@ class HerConfig:
     """Relabelled goals per real transition (Table I: 16), i.e. 16/17 of a batch is relabelled."""
     copy_info_dict: bool = True
     """Store infos so relabelled rewards keep the collision and out-of-bounds penalties."""
+    relabel_state_goal: bool = True
+    """Relabel the goal entries of the 16-number state (X_d) along with ``desired_goal``."""
 
 
 @dataclass(frozen=True)
@@ -154,78 +155,11 @@ def validate(config: RunConfig) -> None:
             raise ValueError(f"{name} must be a non-empty list of positive integers, got {units!r}")
 
 
-# -- (de)serialisation and overrides ----------------------------------------------------------
-
-_NESTED = {
-    RunConfig: {
-        "env": EnvConfig,
-        "algo": AlgoConfig,
-        "her": HerConfig,
-        "networks": NetworkConfig,
-        "log": LogConfig,
-    },
-    EnvConfig: {"robot": RobotParams, "scene": SceneConfig},
-}
-
-
-def to_dict(config: Any) -> dict[str, Any]:
-    """Plain-JSON view of a config (tuples become lists)."""
-    return json_ready(dataclasses.asdict(config))
-
-
-def json_ready(value: Any) -> Any:
-    """Tuples to lists, recursively, so the dict survives a JSON round trip unchanged."""
-    if isinstance(value, dict):
-        return {k: json_ready(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [json_ready(v) for v in value]
-    return value
-
-
-def from_dict(cls: type, data: dict[str, Any]) -> Any:
-    """Rebuild a (nested) config dataclass from :func:`to_dict` output, checking every field."""
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    kwargs = {}
-    for key, value in data.items():
-        if key not in fields:
-            raise ValueError(f"unknown field {cls.__name__}.{key}; known: {', '.join(fields)}")
-        nested = _NESTED.get(cls, {}).get(key)
-        if nested is not None:
-            kwargs[key] = from_dict(nested, value)
-        else:
-            kwargs[key] = _coerce(f"{cls.__name__}.{key}", fields[key].type, value)
-    return cls(**kwargs)
-
-
-def _coerce(name: str, annotation: Any, value: Any) -> Any:
-    """Check and convert a JSON/CLI value to the field's declared type."""
-    text = str(annotation)
-    if text.startswith("tuple"):
-        if not isinstance(value, list | tuple):
-            raise ValueError(f"{name} must be a list, got {value!r}")
-        inner = "float" if "float" in text else "int"
-        return tuple(_coerce(name, inner, v) for v in value)
-    if text == "bool":
-        if not isinstance(value, bool):
-            raise ValueError(f"{name} must be true or false, got {value!r}")
-        return value
-    if text == "int":
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ValueError(f"{name} must be an integer, got {value!r}")
-        return value
-    if text == "float":
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ValueError(f"{name} must be a number, got {value!r}")
-        return float(value)
-    if not isinstance(value, str):
-        raise ValueError(f"{name} must be text, got {value!r}")
-    return value
+# -- overrides --------------------------------------------------------------------------------
 
 
 def apply_overrides(config: RunConfig, overrides: list[str]) -> RunConfig:
     """Apply ``section.field=value`` overrides (value in JSON: 0.2, true, [512, 512], "sac")."""
-    import json
-
     data = to_dict(config)
     for item in overrides:
         path, sep, raw = item.partition("=")

@@ -1,11 +1,17 @@
-"""A HerReplayBuffer that keeps, of each step's info, only what the reward needs.
+"""A HerReplayBuffer for the DASMR env: lean infos, and the goal relabelled inside the state too.
 
-SB3's ``HerReplayBuffer(copy_info_dict=True)`` stores every info dict and deep-copies the sampled
-ones on every batch, so that ``compute_reward`` sees the collision and out-of-bounds flags of the
-relabelled transitions. The DASMR env's infos hold about twenty entries (and, at episode ends,
-the terminal observation), which makes that copy a large share of an update on a CPU. This buffer
-stores a two-entry dict instead: the relabelled rewards are exactly the same, the copy and the
-pickled checkpoint are much smaller.
+Two changes to SB3's buffer, both leaving its sampling untouched:
+
+* Lean infos. ``HerReplayBuffer(copy_info_dict=True)`` stores every info dict and deep-copies the
+  sampled ones on every batch, so that ``compute_reward`` sees the collision and out-of-bounds
+  flags of relabelled transitions. The env's infos hold about twenty entries (and, at episode
+  ends, the terminal observation), which makes that copy a large share of an update on a CPU.
+  This buffer stores a two-entry dict instead: the relabelled rewards are exactly the same, the
+  copy and the pickled checkpoint much smaller.
+* The paper's 16-number state holds the goal X_d itself (entries 2-3), besides the goal env's
+  ``desired_goal``. SB3 relabels only ``desired_goal``, so a relabelled transition would show the
+  networks two different goals. With ``goal_in_observation`` set, the state's goal entries are
+  relabelled too, so every sample is a transition the env could really have produced.
 """
 
 from __future__ import annotations
@@ -14,13 +20,21 @@ from typing import Any
 
 import numpy as np
 from stable_baselines3 import HerReplayBuffer
+from stable_baselines3.common.type_aliases import DictReplayBufferSamples
 
 REWARD_INFO_KEYS = ("collision", "out_of_bounds")
 """The info entries :func:`dasmr.envs.reward.compute_reward` reads."""
 
 
 class SafetyHerReplayBuffer(HerReplayBuffer):
-    """HerReplayBuffer storing only ``REWARD_INFO_KEYS`` of each info (when copy_info_dict)."""
+    """HerReplayBuffer storing only ``REWARD_INFO_KEYS`` of each info (when copy_info_dict),
+    and relabelling ``observation[goal_in_observation]`` with the new goal (unless None)."""
+
+    def __init__(
+        self, *args: Any, goal_in_observation: tuple[int, int] | None = (2, 4), **kwargs: Any
+    ) -> None:
+        super().__init__(*args, **kwargs)
+        self.goal_in_observation = goal_in_observation
 
     def add(  # type: ignore[override]
         self,
@@ -37,3 +51,13 @@ class SafetyHerReplayBuffer(HerReplayBuffer):
             self.infos[position] = [
                 {key: info[key] for key in REWARD_INFO_KEYS if key in info} for info in infos
             ]
+
+    def _get_virtual_samples(
+        self, batch_indices: np.ndarray, env_indices: np.ndarray, env: Any = None
+    ) -> DictReplayBufferSamples:
+        samples = super()._get_virtual_samples(batch_indices, env_indices, env)
+        if self.goal_in_observation is not None:
+            start, stop = self.goal_in_observation
+            for observations in (samples.observations, samples.next_observations):
+                observations["observation"][:, start:stop] = observations["desired_goal"]
+        return samples

@@ -9,7 +9,8 @@ import subprocess
 from importlib import metadata
 from pathlib import Path
 
-from dasmr.training.config import RunConfig, from_dict, to_dict
+from dasmr.configio import read_json, write_json
+from dasmr.training.config import RunConfig
 
 CONFIG = "config.json"
 VERSIONS = "versions.json"
@@ -43,7 +44,7 @@ def create_run_dir(run_dir: Path, config: RunConfig, force: bool) -> None:
             )
         shutil.rmtree(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / CONFIG).write_text(json.dumps(to_dict(config), indent=2))
+    write_json(run_dir / CONFIG, config)
     (run_dir / VERSIONS).write_text(json.dumps(provenance(), indent=2))
 
 
@@ -52,11 +53,7 @@ def load_run_config(run_dir: Path) -> RunConfig:
     path = run_dir / CONFIG
     if not path.is_file():
         raise FileNotFoundError(f"{run_dir} is not a dasmr run directory: it has no {CONFIG}")
-    try:
-        data = json.loads(path.read_text())
-    except json.JSONDecodeError as err:
-        raise ValueError(f"{path} is not valid JSON ({err}); the run directory is damaged") from err
-    return from_dict(RunConfig, data)
+    return read_json(path, RunConfig)
 
 
 def provenance() -> dict[str, object]:

@@ -22,6 +22,8 @@ from dasmr.training.her_buffer import SafetyHerReplayBuffer
 from dasmr.training.monitor import CSV_NAME, EpisodeLog
 from dasmr.training.rundir import FINAL_MODEL, TENSORBOARD, create_run_dir, load_run_config
 
+GOAL_SLOT = (2, 4)
+"""Where X_d sits in the env's 16-number observation (see DASMRGoalEnv's observation table)."""
 ALGORITHMS: dict[str, type[OffPolicyAlgorithm]] = {"crossq": CrossQ, "sac": SAC}
 
 
@@ -67,6 +69,7 @@ def build_model(config: RunConfig, env: Monitor, tensorboard_dir: Path) -> OffPo
             "n_sampled_goal": config.her.n_sampled_goal,
             "goal_selection_strategy": config.her.goal_selection_strategy,
             "copy_info_dict": config.her.copy_info_dict,
+            "goal_in_observation": GOAL_SLOT if config.her.relabel_state_goal else None,
         }
     return ALGORITHMS[a.algorithm]("MultiInputPolicy", env, **kwargs)
 

@@ -1,0 +1,70 @@
+"""Training curves from run directories' progress CSVs: success rate and mean episode reward.
+
+Runs sharing a config apart from the seed are drawn as their mean with a min-max band.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from collections import defaultdict
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from dasmr.plotting.scene import save_figure
+
+CSV_NAME = "progress.csv"
+
+
+def read_progress(run_dir: Path) -> dict[str, np.ndarray]:
+    """The progress CSV of a run as columns."""
+    path = Path(run_dir) / CSV_NAME
+    if not path.is_file():
+        raise FileNotFoundError(f"{run_dir} has no {CSV_NAME}: is it a training run directory?")
+    with open(path, newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    if not rows:
+        raise ValueError(f"{path} holds no rows yet (fewer than 10 episodes trained)")
+    return {key: np.array([float(r[key]) for r in rows]) for key in rows[0]}
+
+
+def _group_key(run_dir: Path) -> str:
+    """Runs whose configs differ only by seed share a key."""
+    config_path = Path(run_dir) / "config.json"
+    if not config_path.is_file():
+        return Path(run_dir).name
+    config = json.loads(config_path.read_text())
+    config.get("algo", {}).pop("seed", None)
+    return json.dumps(config, sort_keys=True)
+
+
+def plot_curves(run_dirs: Sequence[Path], out: Path, labels: Sequence[str] | None = None) -> Path:
+    """SR [%] and mean episode reward against env steps; seeds of one config as mean and band."""
+    if not run_dirs:
+        raise ValueError("name at least one run directory")
+    groups: dict[str, list[Path]] = defaultdict(list)
+    for run in run_dirs:
+        groups[_group_key(Path(run))].append(Path(run))
+    fig, (ax_sr, ax_r) = plt.subplots(1, 2, figsize=(10, 3.6))
+    for i, runs in enumerate(groups.values()):
+        label = labels[i] if labels and i < len(labels) else runs[0].name
+        data = [read_progress(r) for r in runs]
+        for ax, key, scale in ((ax_sr, "success_rate", 100.0), (ax_r, "mean_reward", 1.0)):
+            if len(data) == 1:
+                ax.plot(data[0]["steps"], scale * data[0][key], lw=1.2, label=label)
+                continue
+            grid = np.linspace(0, min(d["steps"].max() for d in data), 200)
+            values = np.array([np.interp(grid, d["steps"], scale * d[key]) for d in data])
+            (line,) = ax.plot(grid, values.mean(axis=0), lw=1.2, label=f"{label} (n={len(data)})")
+            ax.fill_between(grid, values.min(axis=0), values.max(axis=0), color=line.get_color(), alpha=0.2)
+    ax_sr.set_ylabel("success rate, last 100 episodes [%]")
+    ax_sr.set_ylim(0, 100)
+    ax_r.set_ylabel("mean episode reward, last 100 episodes")
+    for ax in (ax_sr, ax_r):
+        ax.set_xlabel("environment steps")
+        ax.grid(alpha=0.3)
+    ax_sr.legend(fontsize=7)
+    return save_figure(fig, out)
