@@ -12,6 +12,18 @@ FAR_OBSTACLE = EnvConfig(scene=SceneConfig(obstacle_xy_m=(3.5, -3.5)))
 """The paper's task with the obstacle moved out of the way, for driving tests."""
 
 
+@pytest.fixture(scope="session")
+def smoke_run(tmp_path_factory):
+    """A run directory trained with the smoke preset (once per test session)."""
+    from dasmr.training.presets import smoke
+    from dasmr.training.train import train
+
+    run_dir = tmp_path_factory.mktemp("runs") / "smoke"
+    result = train(smoke(), run_dir, progress=False)
+    assert result.finished and result.steps == 600
+    return run_dir
+
+
 @pytest.fixture
 def env():
     e = gym.make("DASMR-v0")

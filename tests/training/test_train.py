@@ -33,14 +33,6 @@ def observations(n: int, seed: int = 0) -> list[dict[str, np.ndarray]]:
     return out
 
 
-@pytest.fixture(scope="module")
-def smoke_run(tmp_path_factory) -> Path:
-    run_dir = tmp_path_factory.mktemp("runs") / "smoke"
-    result = train(smoke(), run_dir, progress=False)
-    assert result.finished and result.steps == 600
-    return run_dir
-
-
 def test_smoke_run_writes_everything(smoke_run):
     for name in ("config.json", "versions.json", "model.zip", "progress.csv"):
         assert (smoke_run / name).is_file(), name

@@ -1,0 +1,113 @@
+"""Every command end-to-end on a smoke-trained run, through the console entry point."""
+
+import json
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from dasmr.cli import main
+
+
+def nonblank(path) -> bool:
+    image = np.asarray(Image.open(path).convert("L"), dtype=float)
+    return image.std() > 5 and image.shape[0] > 100
+
+
+@pytest.fixture(scope="module")
+def evaluated(smoke_run, tmp_path_factory):
+    out = tmp_path_factory.mktemp("eval")
+    assert main(["evaluate", str(smoke_run), "--episodes", "3", "--out", str(out), "--grid", "1.0"]) == 0
+    return out
+
+
+def test_evaluate_writes_episodes_metrics_and_table(evaluated, smoke_run, capsys):
+    for goal_set in ("seen", "unseen", "grid"):
+        folder = evaluated / smoke_run.name / goal_set
+        metrics = json.loads((folder / "metrics.json").read_text())
+        for key in ("success_rate", "success_rate_ci95", "ae_mean", "ae_std", "spl", "collision_rate",
+                    "episodes", "goals"):
+            assert key in metrics
+        assert len(list((folder / "episodes").glob("episode_*.npz"))) == metrics["episodes"]
+    table = (evaluated / "table.md").read_text()
+    assert "Ours (paper)" in table and "| smoke | seen |" in table
+
+
+def test_evaluation_is_reproducible(evaluated, smoke_run, tmp_path):
+    assert main(["evaluate", str(smoke_run), "--episodes", "3", "--goals", "seen", "--out", str(tmp_path)]) == 0
+    first = json.loads((evaluated / smoke_run.name / "seen" / "metrics.json").read_text())
+    second = json.loads((tmp_path / smoke_run.name / "seen" / "metrics.json").read_text())
+    assert first == second
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["trajectories", "{seen}", "--episodes", "0,2"],
+        ["trajectories", "{seen}", "--overlay"],
+        ["goalmap", "{grid}"],
+        ["icr", "--v", "0.4", "--omega", "-0.5"],
+        ["curves", "{run}", "{run}"],
+    ],
+)
+def test_plot_commands_write_nonblank_figures(evaluated, smoke_run, tmp_path, args):
+    folders = {"seen": evaluated / smoke_run.name / "seen", "grid": evaluated / smoke_run.name / "grid",
+               "run": smoke_run}
+    out = tmp_path / "figure.png"
+    filled = [a.format(**{k: str(v) for k, v in folders.items()}) for a in args]
+    assert main(["plot", *filled, "--out", str(out)]) == 0
+    assert nonblank(out)
+
+
+def test_plot_svg_on_request(tmp_path):
+    assert main(["plot", "icr", "--out", str(tmp_path / "icr.svg")]) == 0
+    assert (tmp_path / "icr.svg").read_text().startswith("<?xml")
+
+
+def test_render_writes_a_gif(smoke_run, tmp_path):
+    out = tmp_path / "episode.gif"
+    assert main(["render", str(smoke_run), "--goal", "1.0", "1.5", "--out", str(out)]) == 0
+    with Image.open(out) as gif:
+        assert gif.n_frames > 10
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["evaluate", "{missing}"], "not a dasmr run directory"),
+        (["evaluate", "{run}", "--goal-file", "{empty}"], "empty"),
+        (["evaluate", "{run}", "--goals", "some"], "--goals"),
+        (["render", "{run}", "--goal", "9", "0"], "outside the workspace"),
+        (["render", "{run}", "--goal", "0", "1", "--out", "x.avi"], ".gif or .mp4"),
+        (["plot", "trajectories", "{missing}"], "no episode_"),
+        (["train", "--resume", "{missing}"], "not a dasmr run directory"),
+    ],
+)
+def test_bad_input_gets_a_clear_error(smoke_run, tmp_path, capsys, args, message):
+    (tmp_path / "empty.csv").write_text("")
+    names = {"missing": str(tmp_path / "nope"), "run": str(smoke_run), "empty": str(tmp_path / "empty.csv")}
+    assert main([a.format(**names) for a in args]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_incomplete_run_directory(tmp_path, smoke_run, capsys):
+    broken = tmp_path / "broken"
+    broken.mkdir()
+    (broken / "config.json").write_text((smoke_run / "config.json").read_text())
+    assert main(["evaluate", str(broken)]) == 2
+    assert "neither a final model.zip nor a complete checkpoint" in capsys.readouterr().err
+
+
+def test_model_not_matching_env_spaces(tmp_path, smoke_run, capsys):
+    from dasmr.envs import DASMRGoalEnv
+    from dasmr.evaluation.evaluate import check_spaces
+    from dasmr.training.loading import load_run_model
+
+    model = load_run_model(smoke_run)
+    env = DASMRGoalEnv()
+    from gymnasium import spaces
+
+    model.observation_space = spaces.Dict({"observation": spaces.Box(-1, 1, (5,))})
+    with pytest.raises(ValueError, match="does not match"):
+        check_spaces(model, env, "smoke")
+    env.close()
