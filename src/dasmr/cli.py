@@ -98,6 +98,14 @@ def _render(args: argparse.Namespace) -> int:
     return 0
 
 
+def _export(args: argparse.Namespace) -> int:
+    from dasmr.deploy.export import export_run
+
+    out = export_run(Path(args.run), args.format, Path(args.out) if args.out else None)
+    print(f"wrote {out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
     parser = argparse.ArgumentParser(prog="dasmr", description=__doc__)
@@ -151,6 +159,12 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--goal", type=float, nargs=2, required=True, metavar=("X", "Y"))
     r.add_argument("--out", default="episode.gif", help="episode.gif or episode.mp4")
     r.set_defaults(func=_render)
+
+    x = sub.add_parser("export", help="the deterministic policy alone, runnable without JAX/SBX")
+    x.add_argument("run", metavar="RUN_DIR")
+    x.add_argument("--format", choices=["npz", "onnx"], default="npz")
+    x.add_argument("--out", help="output file (default: RUN_DIR/policy.npz or policy.onnx)")
+    x.set_defaults(func=_export)
     return parser
 
 

@@ -142,14 +142,18 @@ class DASMRGoalEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             }
         )
         self._goal: tuple[float, float] | None = None
+        self._last_step_time = 0.0
+        self._start_episode((0.0, 0.0))
+
+    def _start_episode(self, xy: tuple[float, float]) -> None:
+        """Per-episode bookkeeping back to its start: ramps at rest, counters and flags cleared."""
         self._steering_cmd = _ZERO4
         self._spin_cmd = _ZERO4
         self._steps = 0
         self._path_length = 0.0
         self._collided = False
         self._left_workspace = False
-        self._last_xy = (0.0, 0.0)
-        self._last_step_time = 0.0
+        self._last_xy = xy
 
     # -- Gymnasium API ----------------------------------------------------------------------
     def reset(
@@ -163,14 +167,8 @@ class DASMRGoalEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             self._goal = sample_goal(self.config, self.np_random)
         self._world.reset()
         self._world.set_goal_marker(self._goal)
-        self._steering_cmd = _ZERO4
-        self._spin_cmd = _ZERO4
-        self._steps = 0
-        self._path_length = 0.0
-        self._collided = False
-        self._left_workspace = False
         state = self._world.state()
-        self._last_xy = (state.x_m, state.y_m)
+        self._start_episode((state.x_m, state.y_m))
         obs = self._observe(state)
         distance = self._distance(obs)
         collision = state.obstacle_distance_m < self.config.collision_margin_m

@@ -6,8 +6,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from dasmr.deploy.export import export_policy
 from dasmr.envs.config import EnvConfig
-from dasmr.evaluation.evaluate import GoalSetResult, evaluate_goal_set, table_markdown
+from dasmr.envs.dasmr_env import DASMRGoalEnv
+from dasmr.evaluation.evaluate import GoalSetResult, check_spaces, evaluate_goal_set, table_markdown
 from dasmr.evaluation.goalsets import (
     UNSEEN_SEED,
     grid_goals,
@@ -34,10 +36,22 @@ class Candidate:
 
 
 def candidate_from_run(run_dir: Path) -> Candidate:
-    """A run directory's model (final, else newest checkpoint) with its env config and seed."""
+    """A run directory's model (final, else newest checkpoint) with its env config and seed.
+
+    The model's deterministic actor is exported to a numpy MLP for the rollouts: its actions equal
+    ``model.predict(obs, deterministic=True)`` to about 1e-6 (tests/deploy) at a fraction of the
+    per-step cost of a JAX call.
+    """
     run_dir = Path(run_dir)
     config = load_run_config(run_dir)
-    return Candidate(run_dir.name, load_run_model(run_dir), config.env, config.algo.seed)
+    model = load_run_model(run_dir)
+    env = DASMRGoalEnv(config.env)
+    try:
+        check_spaces(model, env, run_dir.name)
+    finally:
+        env.close()
+    policy = export_policy(model, {"source": str(run_dir)})
+    return Candidate(run_dir.name, policy, config.env, config.algo.seed)
 
 
 def goal_sets_for(

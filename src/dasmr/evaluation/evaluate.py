@@ -71,7 +71,6 @@ def evaluate_goal_set(
     """Roll out ``policy`` to every goal; write each episode and ``metrics.json`` to ``folder``."""
     env = DASMRGoalEnv(env_config)
     try:
-        check_spaces(policy, env, label)
         episodes = run_episodes(env, policy, goals)
     finally:
         env.close()

@@ -40,8 +40,9 @@ class HerConfig:
     """Relabelled goals per real transition (Table I: 16), i.e. 16/17 of a batch is relabelled."""
     copy_info_dict: bool = True
     """Store infos so relabelled rewards keep the collision and out-of-bounds penalties."""
-    relabel_state_goal: bool = True
-    """Relabel the goal entries of the 16-number state (X_d) along with ``desired_goal``."""
+    relabel_state_goal: bool = False
+    """Also relabel the goal entries (X_d) of the 16-number state, not only ``desired_goal``
+    (off: SB3's behaviour, which learned better in docs/training.md's comparison)."""
 
 
 @dataclass(frozen=True)

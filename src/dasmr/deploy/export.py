@@ -1,0 +1,95 @@
+"""Export an SBX CrossQ/SAC model's deterministic actor to a :class:`NumpyPolicy` (or ONNX).
+
+CrossQ's actor normalises its input and every hidden layer with BatchRenorm. In inference mode a
+BatchRenorm layer is the affine map x * a + c with a = scale / sqrt(var + eps) and
+c = bias - mean * a (running statistics), so each one folds exactly into the dense layer that
+follows it. The result is a plain ReLU MLP with a tanh head: the mean action, i.e. what
+``model.predict(obs, deterministic=True)`` returns.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+
+from dasmr.deploy.numpy_policy import NumpyPolicy
+
+BATCH_RENORM_EPSILON = 0.001
+"""sbx.common.jax_layers.BatchRenorm's default epsilon, used by CrossQ's actor."""
+
+
+def _fold(affine: tuple[np.ndarray, np.ndarray], kernel: np.ndarray, bias: np.ndarray) -> tuple[
+    np.ndarray, np.ndarray
+]:
+    """Dense(x * a + c) as one dense layer: W' = diag(a) W, b' = c W + b."""
+    a, c = affine
+    return (a[:, None] * kernel).astype(np.float32), (c @ kernel + bias).astype(np.float32)
+
+
+def _norm_affine(params: dict[str, Any], stats: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    scale = np.asarray(params["scale"], np.float64)
+    a = scale / np.sqrt(np.asarray(stats["var"], np.float64) + BATCH_RENORM_EPSILON)
+    c = np.asarray(params["bias"], np.float64) - np.asarray(stats["mean"], np.float64) * a
+    return a, c
+
+
+def export_policy(model: OffPolicyAlgorithm, metadata: dict[str, object]) -> NumpyPolicy:
+    """The deterministic actor of an SBX CrossQ or SAC model as a numpy MLP."""
+    state = model.policy.actor_state
+    params = {k: {n: np.asarray(v, np.float64) for n, v in layer.items()}
+              for k, layer in state.params.items()}
+    stats = getattr(state, "batch_stats", None) or {}
+    dense = sorted((k for k in params if k.startswith("Dense_")), key=lambda k: int(k.split("_")[1]))
+    hidden, mean_head = dense[:-2], dense[-2]  # the last two heads: mean, log_std
+    norms = sorted((k for k in params if k.startswith("BatchRenorm_")), key=lambda k: int(k.split("_")[1]))
+    use_norm = bool(norms) and getattr(model.policy.actor, "use_batch_norm", False)
+    weights, biases = [], []
+    affine = None
+    for i, name in enumerate([*hidden, mean_head]):
+        if use_norm:
+            affine = _norm_affine(params[norms[i]], stats[norms[i]])
+        kernel, bias = params[name]["kernel"], params[name]["bias"]
+        if affine is not None:
+            kernel, bias = _fold(affine, kernel, bias)
+        weights.append(np.asarray(kernel, np.float32))
+        biases.append(np.asarray(bias, np.float32))
+    space = model.observation_space
+    keys = tuple(space.spaces.keys())
+    return NumpyPolicy(
+        weights=tuple(weights), biases=tuple(biases), observation_keys=keys,
+        observation_sizes=tuple(int(np.prod(space[k].shape)) for k in keys),
+        action_low=np.asarray(model.action_space.low, np.float32),
+        action_high=np.asarray(model.action_space.high, np.float32), metadata=metadata,
+    )
+
+
+def export_run(run_dir: Path, fmt: str, out: Path | None = None) -> Path:
+    """Export a run's model (final, else newest checkpoint) as ``policy.npz`` or ``policy.onnx``.
+
+    The export carries the run's env config and network sizes as metadata, so it documents the
+    robot and task it was trained for. An existing output file is not overwritten.
+    """
+    from dasmr.configio import to_dict
+    from dasmr.training.loading import load_run_model
+    from dasmr.training.rundir import load_run_config
+
+    if fmt not in ("npz", "onnx"):
+        raise ValueError(f"--format must be npz or onnx, got {fmt!r}")
+    run_dir = Path(run_dir)
+    out = Path(out) if out is not None else run_dir / f"policy.{fmt}"
+    if out.exists():
+        raise FileExistsError(f"{out} already exists: choose another --out or remove it")
+    config = load_run_config(run_dir)
+    model = load_run_model(run_dir)
+    metadata = {"source": str(run_dir), "algorithm": config.algo.algorithm,
+                "steps": int(model.num_timesteps), "networks": to_dict(config.networks),
+                "env": to_dict(config.env)}
+    policy = export_policy(model, metadata)
+    if fmt == "npz":
+        return policy.save(out)
+    from dasmr.deploy.onnx_policy import save_onnx
+
+    return save_onnx(policy, out)

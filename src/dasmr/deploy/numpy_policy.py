@@ -1,0 +1,96 @@
+"""The exported actor as a plain numpy MLP: observation dict in, deterministic action out.
+
+An export is one ``.npz`` file holding the layers ``W_0, b_0, W_1, b_1, ...`` (ReLU between
+them, tanh after the last), the observation keys in the order the network concatenates them with
+their sizes, and the action bounds. Batch normalisation (CrossQ) is already folded into the
+weights with its running statistics, i.e. in inference mode.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+FORMAT = "dasmr-policy-v1"
+
+
+@dataclass(frozen=True)
+class NumpyPolicy:
+    """A deterministic policy: tanh(MLP(concat(obs[k] for k in keys))) scaled to the action box."""
+
+    weights: tuple[np.ndarray, ...]
+    biases: tuple[np.ndarray, ...]
+    observation_keys: tuple[str, ...]
+    observation_sizes: tuple[int, ...]
+    action_low: np.ndarray
+    action_high: np.ndarray
+    metadata: dict[str, object]
+    """Provenance (algorithm, network sizes, training run) and the env config the policy was
+    trained for, as JSON-ready data."""
+
+    def __post_init__(self) -> None:
+        if len(self.weights) != len(self.biases) or not self.weights:
+            raise ValueError("a policy needs one bias per weight matrix, and at least one layer")
+        if self.weights[0].shape[0] != sum(self.observation_sizes):
+            raise ValueError("first layer does not match the observation size")
+
+    def action(self, observation: dict[str, np.ndarray]) -> np.ndarray:
+        """Actions for one observation (shape (2,)) or a batch (shape (n, 2))."""
+        parts = [np.asarray(observation[k], dtype=np.float32) for k in self.observation_keys]
+        single = parts[0].ndim == 1
+        x = np.concatenate([p.reshape(-1, size) for p, size in
+                            zip(parts, self.observation_sizes, strict=True)], axis=1)
+        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
+            x = x @ w + b
+            if i < len(self.weights) - 1:
+                x = np.maximum(x, 0.0)
+        squashed = np.tanh(x)
+        action = self.action_low + 0.5 * (squashed + 1.0) * (self.action_high - self.action_low)
+        return action[0] if single else action
+
+    def predict(
+        self, observation: dict[str, np.ndarray], deterministic: bool = True
+    ) -> tuple[np.ndarray, None]:
+        """SB3-style predict (always deterministic: the export holds the mean action only)."""
+        return self.action(observation), None
+
+    def save(self, path: Path) -> Path:
+        """Write the policy as one .npz file."""
+        path = Path(path)
+        arrays = {f"W_{i}": w for i, w in enumerate(self.weights)}
+        arrays |= {f"b_{i}": b for i, b in enumerate(self.biases)}
+        header = {
+            "format": FORMAT, "layers": len(self.weights),
+            "observation_keys": list(self.observation_keys),
+            "observation_sizes": list(self.observation_sizes), "metadata": self.metadata,
+        }
+        np.savez_compressed(path, header=np.array(json.dumps(header)), action_low=self.action_low,
+                            action_high=self.action_high, **arrays)
+        return path
+
+    @classmethod
+    def load(cls, path: Path) -> NumpyPolicy:
+        """Read a policy written by :meth:`save` (clear errors for other files)."""
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"no exported policy at {path}")
+        try:
+            with np.load(path) as data:
+                header = json.loads(str(data["header"]))
+                if header.get("format") != FORMAT:
+                    raise ValueError(f"{path} is not a {FORMAT} export")
+                n = header["layers"]
+                return cls(
+                    weights=tuple(data[f"W_{i}"].astype(np.float32) for i in range(n)),
+                    biases=tuple(data[f"b_{i}"].astype(np.float32) for i in range(n)),
+                    observation_keys=tuple(header["observation_keys"]),
+                    observation_sizes=tuple(header["observation_sizes"]),
+                    action_low=data["action_low"].astype(np.float32),
+                    action_high=data["action_high"].astype(np.float32),
+                    metadata=header["metadata"],
+                )
+        except (KeyError, ValueError, OSError) as err:
+            raise ValueError(f"{path} is not a readable dasmr policy export: {err}") from err
