@@ -58,12 +58,18 @@ def main() -> None:
         bare_rates.append(b)
         ratios.append(b / e)
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, one core used")
-    print(f"env steps/s (random actions, gym.make('DASMR-v0')): median {statistics.median(env_rates):.0f}"
-          f"  [min {min(env_rates):.0f}, max {max(env_rates):.0f}]")
-    print(f"bare 6x stepSimulation /s (same scene):            median {statistics.median(bare_rates):.0f}"
-          f"  [min {min(bare_rates):.0f}, max {max(bare_rates):.0f}]")
-    print(f"env step cost / bare physics cost: median {statistics.median(ratios):.3f}"
-          f"  [min {min(ratios):.3f}, max {max(ratios):.3f}]  (target <= 1.25)")
+    print(
+        f"env steps/s (random actions, gym.make('DASMR-v0')): median {statistics.median(env_rates):.0f}"
+        f"  [min {min(env_rates):.0f}, max {max(env_rates):.0f}]"
+    )
+    print(
+        f"bare 6x stepSimulation /s (same scene):            median {statistics.median(bare_rates):.0f}"
+        f"  [min {min(bare_rates):.0f}, max {max(bare_rates):.0f}]"
+    )
+    print(
+        f"env step cost / bare physics cost: median {statistics.median(ratios):.3f}"
+        f"  [min {min(ratios):.3f}, max {max(ratios):.3f}]  (target <= 1.25)"
+    )
 
 
 if __name__ == "__main__":

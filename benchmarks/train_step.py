@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import itertools
 import os
 import platform
 import statistics
@@ -24,7 +25,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from dasmr.training.config import NetworkConfig, RunConfig
+from dasmr.training.config import NetworkConfig
 from dasmr.training.presets import paper
 from dasmr.training.train import build_model, make_env
 
@@ -42,17 +43,25 @@ def matmul_gflops(n: int = 1024, repeats: int = 30) -> float:
     return 2 * n**3 / statistics.median(times) / 1e9
 
 
-def update_gflop(obs_dim: int, act_dim: int, actor: tuple[int, ...], critic: tuple[int, ...],
-                 batch: int, policy_delay: int, n_critics: int = 2) -> float:
+def update_gflop(
+    obs_dim: int,
+    act_dim: int,
+    actor: tuple[int, ...],
+    critic: tuple[int, ...],
+    batch: int,
+    policy_delay: int,
+    n_critics: int = 2,
+) -> float:
     """Floating-point work of one CrossQ update [GFLOP]: matrix products only, backward = 2x forward.
 
     Critic step: both critics on the joint batch (s, a) and (s', a') of 2 x batch rows, forward and
     backward. Every ``policy_delay`` steps the actor step adds the actor and a critic pass on the
     batch (forward and backward through both).
     """
+
     def mlp(inp: int, hidden: tuple[int, ...], out: int) -> int:
         sizes = (inp, *hidden, out)
-        return sum(2 * a * b for a, b in zip(sizes[:-1], sizes[1:], strict=False))
+        return sum(2 * a * b for a, b in itertools.pairwise(sizes))
 
     critic_fwd = n_critics * mlp(obs_dim + act_dim, critic, 1)
     actor_fwd = mlp(obs_dim, actor, 2 * act_dim)
@@ -88,11 +97,19 @@ def measure(width: int, updates: int, steps: int, gflops: float) -> dict[str, fl
         learn_rate = (model.num_timesteps - start_steps) / (time.perf_counter() - t)
     env.close()
     obs_dim = sum(int(np.prod(s.shape)) for s in model.observation_space.spaces.values())
-    flop = update_gflop(obs_dim, 2, config.networks.actor_units, (width, width), batch,
-                        config.algo.policy_delay)
-    return {"width": width, "sample_ms": 1e3 * sample_s, "train_ms": 1e3 * train_s,
-            "update_ms": 1e3 * (train_s - sample_s), "env_ms": 1e3 * env_s, "gflop": flop,
-            "floor_ms": 1e3 * flop / gflops, "learn_steps_s": learn_rate}
+    flop = update_gflop(
+        obs_dim, 2, config.networks.actor_units, (width, width), batch, config.algo.policy_delay
+    )
+    return {
+        "width": width,
+        "sample_ms": 1e3 * sample_s,
+        "train_ms": 1e3 * train_s,
+        "update_ms": 1e3 * (train_s - sample_s),
+        "env_ms": 1e3 * env_s,
+        "gflop": flop,
+        "floor_ms": 1e3 * flop / gflops,
+        "learn_steps_s": learn_rate,
+    }
 
 
 def main() -> None:
@@ -102,16 +119,22 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=400)
     args = parser.parse_args()
     gflops = matmul_gflops()
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-          f"JAX {jax.__version__} on {jax.default_backend()}; float32 matmul 1024^3: {gflops:.0f} GFLOP/s")
-    print("| critic width | update (ms) | of which HER sampling (ms) | update GFLOP | matmul floor (ms) "
-          "| update / floor | env step (ms) | training steps/s |")
+    print(
+        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+        f"JAX {jax.__version__} on {jax.default_backend()}; float32 matmul 1024^3: {gflops:.0f} GFLOP/s"
+    )
+    print(
+        "| critic width | update (ms) | of which HER sampling (ms) | update GFLOP | matmul floor (ms) "
+        "| update / floor | env step (ms) | training steps/s |"
+    )
     print("|---|---|---|---|---|---|---|---|")
     for width in args.widths:
         r = measure(width, args.updates, args.steps, gflops)
-        print(f"| {r['width']} | {r['train_ms']:.1f} | {r['sample_ms']:.1f} | {r['gflop']:.2f} | "
-              f"{r['floor_ms']:.1f} | {r['update_ms'] / r['floor_ms']:.2f} | {r['env_ms']:.2f} | "
-              f"{r['learn_steps_s']:.1f} |")
+        print(
+            f"| {r['width']} | {r['train_ms']:.1f} | {r['sample_ms']:.1f} | {r['gflop']:.2f} | "
+            f"{r['floor_ms']:.1f} | {r['update_ms'] / r['floor_ms']:.2f} | {r['env_ms']:.2f} | "
+            f"{r['learn_steps_s']:.1f} |"
+        )
 
 
 if __name__ == "__main__":

@@ -25,8 +25,16 @@ def test_evaluate_writes_episodes_metrics_and_table(evaluated, smoke_run, capsys
     for goal_set in ("seen", "unseen", "grid"):
         folder = evaluated / smoke_run.name / goal_set
         metrics = json.loads((folder / "metrics.json").read_text())
-        for key in ("success_rate", "success_rate_ci95", "ae_mean", "ae_std", "spl", "collision_rate",
-                    "episodes", "goals"):
+        for key in (
+            "success_rate",
+            "success_rate_ci95",
+            "ae_mean",
+            "ae_std",
+            "spl",
+            "collision_rate",
+            "episodes",
+            "goals",
+        ):
             assert key in metrics
         assert len(list((folder / "episodes").glob("episode_*.npz"))) == metrics["episodes"]
     table = (evaluated / "table.md").read_text()
@@ -34,7 +42,9 @@ def test_evaluate_writes_episodes_metrics_and_table(evaluated, smoke_run, capsys
 
 
 def test_evaluation_is_reproducible(evaluated, smoke_run, tmp_path):
-    assert main(["evaluate", str(smoke_run), "--episodes", "3", "--goals", "seen", "--out", str(tmp_path)]) == 0
+    assert (
+        main(["evaluate", str(smoke_run), "--episodes", "3", "--goals", "seen", "--out", str(tmp_path)]) == 0
+    )
     first = json.loads((evaluated / smoke_run.name / "seen" / "metrics.json").read_text())
     second = json.loads((tmp_path / smoke_run.name / "seen" / "metrics.json").read_text())
     assert first == second
@@ -51,8 +61,11 @@ def test_evaluation_is_reproducible(evaluated, smoke_run, tmp_path):
     ],
 )
 def test_plot_commands_write_nonblank_figures(evaluated, smoke_run, tmp_path, args):
-    folders = {"seen": evaluated / smoke_run.name / "seen", "grid": evaluated / smoke_run.name / "grid",
-               "run": smoke_run}
+    folders = {
+        "seen": evaluated / smoke_run.name / "seen",
+        "grid": evaluated / smoke_run.name / "grid",
+        "run": smoke_run,
+    }
     out = tmp_path / "figure.png"
     filled = [a.format(**{k: str(v) for k, v in folders.items()}) for a in args]
     assert main(["plot", *filled, "--out", str(out)]) == 0

@@ -21,9 +21,9 @@ BATCH_RENORM_EPSILON = 0.001
 """sbx.common.jax_layers.BatchRenorm's default epsilon, used by CrossQ's actor."""
 
 
-def _fold(affine: tuple[np.ndarray, np.ndarray], kernel: np.ndarray, bias: np.ndarray) -> tuple[
-    np.ndarray, np.ndarray
-]:
+def _fold(
+    affine: tuple[np.ndarray, np.ndarray], kernel: np.ndarray, bias: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Dense(x * a + c) as one dense layer: W' = diag(a) W, b' = c W + b."""
     a, c = affine
     return (a[:, None] * kernel).astype(np.float32), (c @ kernel + bias).astype(np.float32)
@@ -39,8 +39,9 @@ def _norm_affine(params: dict[str, Any], stats: dict[str, Any]) -> tuple[np.ndar
 def export_policy(model: OffPolicyAlgorithm, metadata: dict[str, object]) -> NumpyPolicy:
     """The deterministic actor of an SBX CrossQ or SAC model as a numpy MLP."""
     state = model.policy.actor_state
-    params = {k: {n: np.asarray(v, np.float64) for n, v in layer.items()}
-              for k, layer in state.params.items()}
+    params = {
+        k: {n: np.asarray(v, np.float64) for n, v in layer.items()} for k, layer in state.params.items()
+    }
     stats = getattr(state, "batch_stats", None) or {}
     dense = sorted((k for k in params if k.startswith("Dense_")), key=lambda k: int(k.split("_")[1]))
     hidden, mean_head = dense[:-2], dense[-2]  # the last two heads: mean, log_std
@@ -59,10 +60,13 @@ def export_policy(model: OffPolicyAlgorithm, metadata: dict[str, object]) -> Num
     space = model.observation_space
     keys = tuple(space.spaces.keys())
     return NumpyPolicy(
-        weights=tuple(weights), biases=tuple(biases), observation_keys=keys,
+        weights=tuple(weights),
+        biases=tuple(biases),
+        observation_keys=keys,
         observation_sizes=tuple(int(np.prod(space[k].shape)) for k in keys),
         action_low=np.asarray(model.action_space.low, np.float32),
-        action_high=np.asarray(model.action_space.high, np.float32), metadata=metadata,
+        action_high=np.asarray(model.action_space.high, np.float32),
+        metadata=metadata,
     )
 
 
@@ -84,9 +88,13 @@ def export_run(run_dir: Path, fmt: str, out: Path | None = None) -> Path:
         raise FileExistsError(f"{out} already exists: choose another --out or remove it")
     config = load_run_config(run_dir)
     model = load_run_model(run_dir)
-    metadata = {"source": str(run_dir), "algorithm": config.algo.algorithm,
-                "steps": int(model.num_timesteps), "networks": to_dict(config.networks),
-                "env": to_dict(config.env)}
+    metadata = {
+        "source": str(run_dir),
+        "algorithm": config.algo.algorithm,
+        "steps": int(model.num_timesteps),
+        "networks": to_dict(config.networks),
+        "env": to_dict(config.env),
+    }
     policy = export_policy(model, metadata)
     if fmt == "npz":
         return policy.save(out)

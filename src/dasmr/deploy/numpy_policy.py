@@ -41,8 +41,9 @@ class NumpyPolicy:
         """Actions for one observation (shape (2,)) or a batch (shape (n, 2))."""
         parts = [np.asarray(observation[k], dtype=np.float32) for k in self.observation_keys]
         single = parts[0].ndim == 1
-        x = np.concatenate([p.reshape(-1, size) for p, size in
-                            zip(parts, self.observation_sizes, strict=True)], axis=1)
+        x = np.concatenate(
+            [p.reshape(-1, size) for p, size in zip(parts, self.observation_sizes, strict=True)], axis=1
+        )
         for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
             x = x @ w + b
             if i < len(self.weights) - 1:
@@ -63,12 +64,19 @@ class NumpyPolicy:
         arrays = {f"W_{i}": w for i, w in enumerate(self.weights)}
         arrays |= {f"b_{i}": b for i, b in enumerate(self.biases)}
         header = {
-            "format": FORMAT, "layers": len(self.weights),
+            "format": FORMAT,
+            "layers": len(self.weights),
             "observation_keys": list(self.observation_keys),
-            "observation_sizes": list(self.observation_sizes), "metadata": self.metadata,
+            "observation_sizes": list(self.observation_sizes),
+            "metadata": self.metadata,
         }
-        np.savez_compressed(path, header=np.array(json.dumps(header)), action_low=self.action_low,
-                            action_high=self.action_high, **arrays)
+        np.savez_compressed(
+            path,
+            header=np.array(json.dumps(header)),
+            action_low=self.action_low,
+            action_high=self.action_high,
+            **arrays,
+        )
         return path
 
     @classmethod

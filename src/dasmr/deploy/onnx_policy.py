@@ -15,26 +15,34 @@ OPSET = 17
 
 def to_onnx(policy: NumpyPolicy) -> onnx.ModelProto:
     """Build the ONNX model: Concat -> (MatMul, Add, Relu)* -> MatMul, Add -> Tanh -> scale."""
-    inputs = [helper.make_tensor_value_info(k, TensorProto.FLOAT, ["batch", size])
-              for k, size in zip(policy.observation_keys, policy.observation_sizes, strict=True)]
+    inputs = [
+        helper.make_tensor_value_info(k, TensorProto.FLOAT, ["batch", size])
+        for k, size in zip(policy.observation_keys, policy.observation_sizes, strict=True)
+    ]
     nodes = [helper.make_node("Concat", list(policy.observation_keys), ["x0"], axis=1)]
     initializers = []
     current = "x0"
     for i, (w, b) in enumerate(zip(policy.weights, policy.biases, strict=True)):
         initializers += [numpy_helper.from_array(w, f"W_{i}"), numpy_helper.from_array(b, f"b_{i}")]
-        nodes += [helper.make_node("MatMul", [current, f"W_{i}"], [f"m_{i}"]),
-                  helper.make_node("Add", [f"m_{i}", f"b_{i}"], [f"a_{i}"])]
+        nodes += [
+            helper.make_node("MatMul", [current, f"W_{i}"], [f"m_{i}"]),
+            helper.make_node("Add", [f"m_{i}", f"b_{i}"], [f"a_{i}"]),
+        ]
         current = f"a_{i}"
         if i < len(policy.weights) - 1:
             nodes.append(helper.make_node("Relu", [current], [f"r_{i}"]))
             current = f"r_{i}"
     half_range = (0.5 * (policy.action_high - policy.action_low)).astype(np.float32)
     middle = (policy.action_low + half_range).astype(np.float32)
-    initializers += [numpy_helper.from_array(half_range, "half_range"),
-                     numpy_helper.from_array(middle, "middle")]
-    nodes += [helper.make_node("Tanh", [current], ["squashed"]),
-              helper.make_node("Mul", ["squashed", "half_range"], ["scaled"]),
-              helper.make_node("Add", ["scaled", "middle"], ["action"])]
+    initializers += [
+        numpy_helper.from_array(half_range, "half_range"),
+        numpy_helper.from_array(middle, "middle"),
+    ]
+    nodes += [
+        helper.make_node("Tanh", [current], ["squashed"]),
+        helper.make_node("Mul", ["squashed", "half_range"], ["scaled"]),
+        helper.make_node("Add", ["scaled", "middle"], ["action"]),
+    ]
     output = helper.make_tensor_value_info("action", TensorProto.FLOAT, ["batch", len(middle)])
     graph = helper.make_graph(nodes, "dasmr_policy", inputs, [output], initializers)
     model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", OPSET)])
