@@ -34,13 +34,27 @@ def _train(args: argparse.Namespace) -> int:
 
 
 def _evaluate(args: argparse.Namespace) -> int:
-    from dasmr.evaluation.campaign import candidate_from_run, evaluate_candidates
+    from dasmr.evaluation.campaign import candidate_from_run, evaluate_candidates, planner_candidate
 
-    if not args.runs:
-        raise ValueError("name at least one RUN_DIR to evaluate")
     candidates = [candidate_from_run(Path(r)) for r in args.runs]
+    if args.planner:
+        candidates.append(planner_candidate())
+    if not candidates:
+        raise ValueError("name at least one RUN_DIR to evaluate (or --planner)")
+    lengths = None
+    if args.feasible_spl:
+        from dasmr.planning.reference import feasible_lengths
+
+        lengths = feasible_lengths
     _, table = evaluate_candidates(
-        candidates, Path(args.out), args.goals, args.episodes, args.unseen_seed, args.goal_file, args.grid
+        candidates,
+        Path(args.out),
+        args.goals,
+        args.episodes,
+        args.unseen_seed,
+        args.goal_file,
+        args.grid,
+        lengths,
     )
     print(table)
     print(f"episodes, metrics.json and table.md written to {args.out}")
@@ -106,6 +120,15 @@ def _export(args: argparse.Namespace) -> int:
     return 0
 
 
+def _plan(args: argparse.Namespace) -> int:
+    from dasmr.planning.episode import plan_and_drive
+
+    summary = plan_and_drive(tuple(args.goal), Path(args.out) if args.out else None)
+    for key, value in summary.items():
+        print(f"{key}: {value}")
+    return 0 if summary["planned"] else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
     parser = argparse.ArgumentParser(prog="dasmr", description=__doc__)
@@ -140,6 +163,14 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="SPACING_M",
         help="also evaluate a grid of goals over the goal region and a margin",
     )
+    e.add_argument(
+        "--planner", action="store_true", help="also evaluate the classical Reeds-Shepp planner + tracker"
+    )
+    e.add_argument(
+        "--feasible-spl",
+        action="store_true",
+        help="add spl_feasible: SPL against the planner's shortest feasible path (cached)",
+    )
     e.set_defaults(func=_evaluate)
 
     p = sub.add_parser("plot", help="figures from saved results (never runs the simulator)")
@@ -165,6 +196,11 @@ def build_parser() -> argparse.ArgumentParser:
     x.add_argument("--format", choices=["npz", "onnx"], default="npz")
     x.add_argument("--out", help="output file (default: RUN_DIR/policy.npz or policy.onnx)")
     x.set_defaults(func=_export)
+
+    n = sub.add_parser("plan", help="plan a Reeds-Shepp path to a goal and drive it in the env")
+    n.add_argument("--goal", type=float, nargs=2, required=True, metavar=("X", "Y"))
+    n.add_argument("--out", help="also write the trajectory figure here (.png/.svg/.pdf)")
+    n.set_defaults(func=_plan)
     return parser
 
 

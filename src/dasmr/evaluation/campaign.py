@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -54,6 +54,13 @@ def candidate_from_run(run_dir: Path) -> Candidate:
     return Candidate(run_dir.name, policy, config.env, config.algo.seed)
 
 
+def planner_candidate(env_config: EnvConfig | None = None, training_seed: int = 9527) -> Candidate:
+    """The classical baseline: Reeds-Shepp planner + path tracker, on the paper's task."""
+    from dasmr.planning.tracker import PathTracker
+
+    return Candidate("reeds-shepp-planner", PathTracker(), env_config or EnvConfig(), training_seed)
+
+
 def goal_sets_for(
     candidate: Candidate,
     which: str,
@@ -89,8 +96,12 @@ def evaluate_candidates(
     unseen_seed: int = UNSEEN_SEED,
     goal_file: Path | None = None,
     grid_spacing_m: float | None = None,
+    reference_lengths: Callable[[EnvConfig, list[tuple[float, float]]], list[float]] | None = None,
 ) -> tuple[list[GoalSetResult], str]:
-    """Evaluate every candidate on every goal set; write ``out/<label>/<set>/`` and the table."""
+    """Evaluate every candidate on every goal set; write ``out/<label>/<set>/`` and the table.
+
+    ``reference_lengths`` (e.g. the planner's shortest feasible paths) adds ``spl_feasible``.
+    """
     labels = [c.label for c in candidates]
     if len(set(labels)) != len(labels):
         raise ValueError(f"two candidates share a label ({labels}); rename a run directory")
@@ -106,6 +117,7 @@ def evaluate_candidates(
                     Path(out) / candidate.label / name,
                     candidate.label,
                     name,
+                    reference_lengths(candidate.env_config, goals) if reference_lengths else None,
                 )
             )
     table = table_markdown(results)

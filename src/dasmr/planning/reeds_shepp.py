@@ -39,12 +39,17 @@ class PlannerConfig:
     """Spacing of validity checks along edges and of the returned path's states [m]."""
     seed: int = 0
     """Seed of OMPL's random generator, taken once per process (see ``_seed_once``)."""
+    turning_radius_factor: float = 1.0
+    """Plan with this multiple of the robot's minimum turning radius (> 1 leaves a tracker
+    room to catch up with its steering ramp; 1 gives the shortest feasible paths)."""
 
     def __post_init__(self) -> None:
         if self.planner not in PLANNERS:
             raise ValueError(f"PlannerConfig.planner must be one of {PLANNERS}, got {self.planner!r}")
         if not (self.time_budget_s > 0 and self.check_resolution_m > 0):
             raise ValueError("PlannerConfig.time_budget_s and check_resolution_m must be positive")
+        if not self.turning_radius_factor >= 1.0:
+            raise ValueError("PlannerConfig.turning_radius_factor must be at least 1")
 
 
 @dataclass(frozen=True)
@@ -120,7 +125,7 @@ def plan(
     """Plan a near-shortest feasible path from ``start`` (x, y, yaw) to within d_th of the goal."""
     pc = planner_config or PlannerConfig()
     _seed_once(pc.seed)
-    space = ob.ReedsSheppStateSpace(config.robot.min_turning_radius_m)
+    space = ob.ReedsSheppStateSpace(pc.turning_radius_factor * config.robot.min_turning_radius_m)
     bounds = ob.RealVectorBounds(2)
     bounds.setLow(-config.scene.half_size_m)
     bounds.setHigh(config.scene.half_size_m)

@@ -33,30 +33,50 @@ class TrackerConfig:
     """Deceleration the speed profile plans with before cusps and the goal [m/s^2]."""
     switch_distance_m: float = 0.04
     """A segment is done when the robot is this close to its end [m]."""
+    max_replans: int = 3
+    """Replans allowed per episode when the plan ends and the goal is not reached."""
+
+
+TRACKING_PLANNER = PlannerConfig(turning_radius_factor=1.2)
+"""Plans for tracking keep 20 % off the tightest turn: the steering ramp (full lock in 1.1 s) makes
+the robot lag a minimum-radius arc and miss goals beside it."""
 
 
 class PathTracker:
     """Plans per episode and tracks the plan; usable wherever a policy is (``predict``)."""
 
     def __init__(self, planner: PlannerConfig | None = None, tracker: TrackerConfig | None = None):
-        self.planner_config = planner or PlannerConfig()
+        self.planner_config = planner or TRACKING_PLANNER
         self.config = tracker or TrackerConfig()
         self.path: PlannedPath | None = None
+        """The plan being tracked (after a replan, the newest)."""
+        self.initial_path: PlannedPath | None = None
+        """The episode's first plan, from the start pose."""
         self._segments: list[tuple[np.ndarray, int]] = []
         self._segment = 0
         self._v_max = 1.0
         self._omega_max = 1.0
+        self._env: DASMRGoalEnv | None = None
+        self.replans = 0
 
     def reset(self, env: DASMRGoalEnv) -> None:
         """Plan from the robot's current pose to the env's goal."""
         if env.goal is None:
             raise RuntimeError("reset the env before the tracker")
+        self._env = env
+        self.replans = 0
+        self._v_max = env.config.robot.max_speed_m_s
+        self._omega_max = env.config.robot.max_yaw_rate_rad_s
+        self._plan_from_here()
+        self.initial_path = self.path
+
+    def _plan_from_here(self) -> None:
+        env = self._env
+        assert env is not None and env.goal is not None
         state = env.world.state()
         self.path = plan(env.config, (state.x_m, state.y_m, state.yaw_rad), env.goal, self.planner_config)
         self._segments = split_at_cusps(self.path) if self.path.solved else []
         self._segment = 0
-        self._v_max = env.config.robot.max_speed_m_s
-        self._omega_max = env.config.robot.max_yaw_rate_rad_s
 
     def predict(
         self, observation: dict[str, np.ndarray], deterministic: bool = True
@@ -70,8 +90,14 @@ class PathTracker:
         nearest = int(np.argmin(np.hypot(points[:, 0] - x, points[:, 1] - y)))
         remaining = _arc_length(points[nearest:])
         last = self._segment == len(self._segments) - 1
-        if not last and (remaining < self.config.switch_distance_m or nearest == len(points) - 1):
+        finished = remaining < self.config.switch_distance_m or nearest == len(points) - 1
+        if finished and not last:
             self._segment += 1
+            return self.predict(observation, deterministic)
+        if finished and self.replans < self.config.max_replans:
+            # The plan is used up but the goal was missed (tracking error): plan again from here.
+            self.replans += 1
+            self._plan_from_here()
             return self.predict(observation, deterministic)
         target = _point_ahead(points, nearest, self.config.lookahead_m)
         dx, dy = target[0] - x, target[1] - y
