@@ -41,15 +41,12 @@ def test_paths_are_feasible_and_reach_the_goal(goal):
         )
         assert clearance >= C.collision_margin_m - 1e-6
         assert pose_is_valid(C, tuple(pose))
-    straight = math.hypot(*goal)
-    # No obstacle, the best any path can do is the Reeds-Shepp distance to the best final pose:
-    # at least the straight-line distance less d_th.
-    free = min(
-        reeds_shepp_distance((0, 0, 0), (*path.poses[-1, :2], yaw))
-        for yaw in np.linspace(-math.pi, math.pi, 73)
-    )
+    # Without the obstacle the shortest way to the path's final pose is the Reeds-Shepp distance,
+    # itself at least the straight line.
+    end = tuple(path.poses[-1])
+    free = reeds_shepp_distance((0.0, 0.0, 0.0), end)
     assert path.length_m >= free - 1e-6
-    assert free >= straight - C.distance_threshold_m - 1e-6
+    assert free >= math.hypot(end[0], end[1]) - 1e-9
     assert spacing.sum() == pytest.approx(path.length_m, rel=1e-3)
 
 
