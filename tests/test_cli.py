@@ -124,3 +124,22 @@ def test_model_not_matching_env_spaces(tmp_path, smoke_run, capsys):
     with pytest.raises(ValueError, match="does not match"):
         check_spaces(model, env, "smoke")
     env.close()
+
+
+def test_reproduce_writes_a_report_and_resumes(tmp_path):
+    out = tmp_path / "report"
+    args = ["reproduce", "--preset", "smoke", "--episodes", "2", "--out", str(out), "--no-progress"]
+    assert main(args) == 0
+    for name in (
+        "table.md",
+        "curves.png",
+        "trajectories.png",
+        "run/model.zip",
+        "eval/run/seen/metrics.json",
+        "eval/run/unseen/metrics.json",
+    ):
+        assert (out / name).is_file(), name
+    assert nonblank(out / "trajectories.png") and nonblank(out / "curves.png")
+    model_time = (out / "run" / "model.zip").stat().st_mtime_ns
+    assert main(args) == 0  # a finished run is kept, only re-evaluated
+    assert (out / "run" / "model.zip").stat().st_mtime_ns == model_time

@@ -129,6 +129,23 @@ def _plan(args: argparse.Namespace) -> int:
     return 0 if summary["planned"] else 1
 
 
+def _reproduce(args: argparse.Namespace) -> int:
+    from dasmr.evaluation.reproduce import reproduce
+    from dasmr.training.config import apply_overrides
+    from dasmr.training.presets import preset
+
+    config = apply_overrides(preset(args.preset), args.set)
+    report = reproduce(
+        config, Path(args.out or f"reports/{args.preset}"), args.episodes, progress=not args.no_progress
+    )
+    if not report.finished:
+        print(f"training stopped; run the same command again to resume ({report.folder})")
+        return 130
+    print(report.table)
+    print(f"report written to {report.folder}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
     parser = argparse.ArgumentParser(prog="dasmr", description=__doc__)
@@ -201,6 +218,14 @@ def build_parser() -> argparse.ArgumentParser:
     n.add_argument("--goal", type=float, nargs=2, required=True, metavar=("X", "Y"))
     n.add_argument("--out", help="also write the trajectory figure here (.png/.svg/.pdf)")
     n.set_defaults(func=_plan)
+
+    q = sub.add_parser("reproduce", help="train a preset, evaluate seen/unseen, write a report")
+    q.add_argument("--preset", default="paper", help="paper | baseline | smoke (default: paper)")
+    q.add_argument("--set", action="append", default=[], metavar="SECTION.FIELD=VALUE")
+    q.add_argument("--episodes", type=int, default=100, help="episodes per goal set")
+    q.add_argument("--out", help="report directory (default: reports/<preset>)")
+    q.add_argument("--no-progress", action="store_true")
+    q.set_defaults(func=_reproduce)
     return parser
 
 

@@ -127,7 +127,7 @@ def train(
     bar = ProgressBar(config.algo.total_timesteps, episodes, disable=not progress)
     callbacks = CallbackList([stopper, episodes, checkpointer, bar])
 
-    # 5. Learn the remaining steps.
+    # 5. Learn the remaining steps (none when resuming a finished run).
     remaining = config.algo.total_timesteps - model.num_timesteps
     if remaining > 0:
         model.learn(
@@ -137,18 +137,16 @@ def train(
             tb_log_name="train",
             log_interval=10,
         )
-
-    # 6. Save: a final checkpoint (a stopped run saved its own), the model once the budget is spent.
-    if stopper.requested is None:
-        checkpointer.save()
-    finished = stopper.requested is None and model.num_timesteps >= config.algo.total_timesteps
-    if finished:
-        tmp = run_dir / "model.tmp.zip"
-        model.save(tmp)
-        os.replace(tmp, run_dir / FINAL_MODEL)
+        # 6. Save: a final checkpoint (a stopped run saved its own), the model once finished.
+        if stopper.requested is None:
+            checkpointer.save()
+            tmp = run_dir / "model.tmp.zip"
+            model.save(tmp)
+            os.replace(tmp, run_dir / FINAL_MODEL)
     env.close()
-    steps = checkpointer.last_saved_step
-    return TrainResult(run_dir, int(steps), finished, stopper.requested)
+    if stopper.requested is not None:
+        return TrainResult(run_dir, checkpointer.last_saved_step, False, stopper.requested)
+    return TrainResult(run_dir, int(model.num_timesteps), True, None)
 
 
 def device_summary() -> str:
