@@ -29,7 +29,7 @@ def plot_goalmap(episodes: Sequence[EpisodeRecord], config: EnvConfig, out: Path
     ax_ok.scatter(goals[ok, 0], goals[ok, 1], c="#2ca02c", marker="s", s=_marker(spacing), label="success")
     ax_ok.scatter(goals[~ok, 0], goals[~ok, 1], c="#d62728", marker="s", s=_marker(spacing), label="failure")
     ax_ok.set_title(f"success: {ok.sum()} / {len(ok)} goals", fontsize=9)
-    ax_ok.legend(fontsize=7, loc="lower right")
+    ax_ok.legend(fontsize=7, loc="lower right", markerscale=0.3)
     sc = ax_t.scatter(goals[ok, 0], goals[ok, 1], c=times[ok], cmap="viridis", marker="s", s=_marker(spacing))
     ax_t.scatter(goals[~ok, 0], goals[~ok, 1], c="0.8", marker="s", s=_marker(spacing))
     fig.colorbar(sc, ax=ax_t, label="time to goal [s]")
