@@ -7,11 +7,6 @@ from pathlib import Path
 
 import numpy as np
 
-STATE_ARRAYS = ("x", "y", "yaw", "speed", "steering", "clearance", "distance")
-"""Per-state arrays, length T + 1 (the reset state, then after each step)."""
-STEP_ARRAYS = ("action", "command_v", "command_omega", "reward", "collision", "out_of_bounds")
-"""Per-step arrays, length T."""
-
 
 @dataclass(frozen=True)
 class EpisodeRecord:

@@ -32,23 +32,25 @@ class RobotState:
     """What the simulator measures of the robot after a control step (world frame, SI units)."""
 
     x_m: float
+    """Centre x [m]."""
     y_m: float
+    """Centre y [m]."""
     yaw_rad: float
+    """Heading, counter-clockwise from +x, in (-pi, pi] [rad]."""
     vx_m_s: float
+    """Centre velocity, world x [m/s]."""
     vy_m_s: float
+    """Centre velocity, world y [m/s]."""
     yaw_rate_rad_s: float
+    """Yaw rate [rad/s]."""
     steering_rad: tuple[float, float, float, float]
     """Steering angles, in WHEEL_NAMES order."""
     steering_rate_rad_s: tuple[float, float, float, float]
+    """Steering angle rates [rad/s]."""
     spin_rad_s: tuple[float, float, float, float]
     """Wheel spin rates, positive rolling forward."""
     obstacle_distance_m: float
     """Closest distance between any robot link and the obstacle (PyBullet closest points)."""
-
-    @property
-    def longitudinal_speed_m_s(self) -> float:
-        """Speed of the centre along the robot's heading [m/s] (negative when reversing)."""
-        return self.vx_m_s * math.cos(self.yaw_rad) + self.vy_m_s * math.sin(self.yaw_rad)
 
 
 def ellipsoid_mesh(

@@ -94,10 +94,15 @@ class RunConfig:
     """A whole training run: the task, the algorithm, HER, the networks and the logging."""
 
     env: EnvConfig = field(default_factory=EnvConfig)
+    """The task the policy is trained on (robot, scene, goals, reward, episode)."""
     algo: AlgoConfig = field(default_factory=AlgoConfig)
+    """Algorithm, optimiser and schedule."""
     her: HerConfig = field(default_factory=HerConfig)
+    """Hindsight Experience Replay."""
     networks: NetworkConfig = field(default_factory=NetworkConfig)
+    """Actor and critic sizes."""
     log: LogConfig = field(default_factory=LogConfig)
+    """Monitoring and checkpoints."""
 
     def __post_init__(self) -> None:
         validate(self)

@@ -8,8 +8,6 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 from dasmr.envs.config import EnvConfig
 from dasmr.training.config import AlgoConfig, HerConfig, LogConfig, NetworkConfig, RunConfig
 
@@ -52,8 +50,3 @@ def preset(name: str) -> RunConfig:
         return PRESETS[name]()
     except KeyError:
         raise ValueError(f"unknown preset {name!r}; choose one of: {', '.join(PRESETS)}") from None
-
-
-def replace_algo(config: RunConfig, **changes: object) -> RunConfig:
-    """Copy of ``config`` with some AlgoConfig fields changed."""
-    return dataclasses.replace(config, algo=dataclasses.replace(config.algo, **changes))
