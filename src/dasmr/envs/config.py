@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Literal
 
 from dasmr.robot.footprint import rectangle_circle_distance
 from dasmr.robot.params import RobotParams
 from dasmr.sim.scene import SceneConfig
+from dasmr.validation import require_positive
 
 RewardType = Literal["sparse", "dense"]
 
@@ -46,10 +46,7 @@ class EnvConfig:
     """End the episode (terminated=True) when the goal is reached; else drive on to the limit."""
 
     def __post_init__(self) -> None:
-        for name in ("distance_threshold_m", "collision_margin_m"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"EnvConfig.{name} must be a positive finite number, got {value}")
+        require_positive(self, "distance_threshold_m", "collision_margin_m")
         if self.reward_type not in ("sparse", "dense"):
             raise ValueError(f"EnvConfig.reward_type must be 'sparse' or 'dense', got {self.reward_type!r}")
         if self.max_episode_steps <= 0:

@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from dasmr.validation import require_positive
+
 
 @dataclass(frozen=True)
 class RobotParams:
@@ -66,28 +68,26 @@ class RobotParams:
     """Lateral friction coefficient of the wheel-ground contact."""
 
     def __post_init__(self) -> None:
-        positive = {
-            "track_m": self.track_m,
-            "wheel_radius_m": self.wheel_radius_m,
-            "wheel_width_m": self.wheel_width_m,
-            "wheel_mass_kg": self.wheel_mass_kg,
-            "steering_link_mass_kg": self.steering_link_mass_kg,
-            "total_mass_kg": self.total_mass_kg,
-            "body_length_m": self.body_length_m,
-            "body_width_m": self.body_width_m,
-            "body_height_m": self.body_height_m,
-            "steering_limit_rad": self.steering_limit_rad,
-            "steering_max_speed_rad_s": self.steering_max_speed_rad_s,
-            "steering_max_torque_nm": self.steering_max_torque_nm,
-            "steering_command_rate_rad_s": self.steering_command_rate_rad_s,
-            "wheel_max_speed_rad_s": self.wheel_max_speed_rad_s,
-            "wheel_max_torque_nm": self.wheel_max_torque_nm,
-            "wheel_acceleration_rad_s2": self.wheel_acceleration_rad_s2,
-            "wheel_friction": self.wheel_friction,
-        }
-        for name, value in positive.items():
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"RobotParams.{name} must be a positive finite number, got {value}")
+        require_positive(
+            self,
+            "track_m",
+            "wheel_radius_m",
+            "wheel_width_m",
+            "wheel_mass_kg",
+            "steering_link_mass_kg",
+            "total_mass_kg",
+            "body_length_m",
+            "body_width_m",
+            "body_height_m",
+            "steering_limit_rad",
+            "steering_max_speed_rad_s",
+            "steering_max_torque_nm",
+            "steering_command_rate_rad_s",
+            "wheel_max_speed_rad_s",
+            "wheel_max_torque_nm",
+            "wheel_acceleration_rad_s2",
+            "wheel_friction",
+        )
         if self.wheelbase_m <= 0:
             raise ValueError(
                 "RobotParams: front_axle_x_m must be greater than rear_axle_x_m "

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+
+from dasmr.validation import require_positive
 
 
 @dataclass(frozen=True)
@@ -34,17 +35,15 @@ class SceneConfig:
     """How far the robot-obstacle distance query looks [m]; farther clearances read as this."""
 
     def __post_init__(self) -> None:
-        for name in (
+        require_positive(
+            self,
             "workspace_size_m",
             "obstacle_radius_m",
             "obstacle_half_height_m",
             "ground_friction",
             "gravity_m_s2",
             "clearance_range_m",
-        ):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"SceneConfig.{name} must be a positive finite number, got {value}")
+        )
         if self.physics_hz <= 0 or self.substeps <= 0:
             raise ValueError("SceneConfig.physics_hz and substeps must be positive integers")
         half = 0.5 * self.workspace_size_m
