@@ -172,3 +172,17 @@ def test_pipeline_learns_near_goals(tmp_path):
     learned = success_count(load_run_model(result.run_dir), env_config, 30, seed=12345)
     assert chance <= 2
     assert learned >= 10, f"only {learned}/30 near goals reached (random actions: {chance}/30)"
+
+
+def test_resume_before_any_checkpoint_starts_over_cleanly(tmp_path):
+    run_dir = tmp_path / "run"
+    config = apply_overrides(smoke(), ["algo.total_timesteps=300", "log.checkpoint_every_steps=10000"])
+    from dasmr.training.rundir import create_run_dir
+
+    create_run_dir(run_dir, config, force=False)
+    (run_dir / "progress.csv").write_text("steps,episodes\n100,1\n")  # rows of a killed run
+    result = train(None, run_dir, resume=True, progress=False)
+    assert result.finished and result.steps == 300
+    with open(run_dir / "progress.csv", newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    assert [int(r["episodes"]) for r in rows] == list(range(1, len(rows) + 1))

@@ -111,6 +111,9 @@ def train(
     algorithm = ALGORITHMS[config.algo.algorithm]
     if checkpoint is None:
         model = build_model(config, env, tensorboard_dir)
+        # Resuming a run killed before its first checkpoint starts again from step 0: its CSV
+        # rows have no checkpoint to continue from and would be duplicated.
+        (run_dir / CSV_NAME).unlink(missing_ok=True)
     else:
         model = algorithm.load(checkpoint.model_path, env=env, tensorboard_log=str(tensorboard_dir))
         model.load_replay_buffer(checkpoint.buffer_path)
