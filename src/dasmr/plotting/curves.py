@@ -15,8 +15,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from dasmr.plotting.scene import save_figure
-
-CSV_NAME = "progress.csv"
+from dasmr.training.monitor import CSV_NAME
+from dasmr.training.rundir import CONFIG
 
 
 def read_progress(run_dir: Path) -> dict[str, np.ndarray]:
@@ -33,7 +33,7 @@ def read_progress(run_dir: Path) -> dict[str, np.ndarray]:
 
 def _group_key(run_dir: Path) -> str:
     """Runs whose configs differ only by seed share a key."""
-    config_path = Path(run_dir) / "config.json"
+    config_path = Path(run_dir) / CONFIG
     if not config_path.is_file():
         return Path(run_dir).name
     config = json.loads(config_path.read_text())
