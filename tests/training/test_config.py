@@ -77,3 +77,12 @@ def test_bad_overrides_name_the_field(override, message):
 def test_unknown_preset():
     with pytest.raises(ValueError, match="paper, baseline, smoke"):
         preset("fastest")
+
+
+def test_relabelled_success_terminal_needs_terminating_episodes():
+    with pytest.raises(ValueError, match="env.terminate_on_success"):
+        apply_overrides(
+            preset("paper"), ["her.relabelled_success_terminates=true", "env.terminate_on_success=false"]
+        )
+    config = apply_overrides(preset("paper"), ["her.relabelled_success_terminates=true"])
+    assert config.her.relabelled_success_terminates

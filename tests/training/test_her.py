@@ -95,3 +95,26 @@ def test_goal_inside_the_state_is_relabelled_too():
     plain = buffer._get_virtual_samples(indices, np.zeros_like(indices))
     state_goal = plain.observations["observation"][:, 2:4].numpy()
     assert not np.array_equal(state_goal, plain.observations["desired_goal"].numpy())
+
+
+def test_relabelled_successes_end_the_transition_when_asked():
+    buffer, _ = fill_buffer(copy_info_dict=True)
+    indices = np.repeat(np.arange(buffer.size()), 4)
+    env_indices = np.zeros_like(indices)
+    threshold = CONFIG.distance_threshold_m
+    buffer.success_threshold_m = None
+    rng_state = np.random.get_state()
+    plain = buffer._get_virtual_samples(indices, env_indices)
+    np.random.set_state(rng_state)  # same relabelled goals for both calls
+    buffer.success_threshold_m = threshold
+    ended = buffer._get_virtual_samples(indices, env_indices)
+    assert np.array_equal(plain.observations["desired_goal"].numpy(), ended.observations["desired_goal"].numpy())
+    distance = np.linalg.norm(
+        ended.next_observations["achieved_goal"].numpy() - ended.observations["desired_goal"].numpy(), axis=1
+    )
+    reached = distance <= threshold
+    assert 0 < reached.sum() < len(reached), "the scripted episodes must give both kinds"
+    dones = ended.dones.numpy().ravel()
+    assert np.all(dones[reached] == 1.0)
+    np.testing.assert_array_equal(dones[~reached], plain.dones.numpy().ravel()[~reached])
+    assert plain.dones.numpy().ravel()[reached].min() == 0.0  # SB3 alone would bootstrap on

@@ -43,6 +43,9 @@ class HerConfig:
     relabel_state_goal: bool = False
     """Also relabel the goal entries (X_d) of the 16-number state, not only ``desired_goal``
     (off: SB3's behaviour, which learned better in docs/training.md's comparison)."""
+    relabelled_success_terminates: bool = False
+    """A relabelled transition whose next centre is within d_th of its new goal is terminal, as the
+    env's own (``env.terminate_on_success``); off: SB3 keeps the stored done and bootstraps on."""
 
 
 @dataclass(frozen=True)
@@ -135,6 +138,11 @@ def validate(config: RunConfig) -> None:
         raise ValueError(f"algo.gamma must lie in (0, 1], got {a.gamma}")
     if a.learning_starts < 0:
         raise ValueError(f"algo.learning_starts must be >= 0, got {a.learning_starts}")
+    if config.her.relabelled_success_terminates and not config.env.terminate_on_success:
+        raise ValueError(
+            "her.relabelled_success_terminates needs env.terminate_on_success=true "
+            "(relabelled transitions end where the env's own episodes end)"
+        )
     if a.batch_size > a.buffer_size:
         raise ValueError(f"algo.batch_size ({a.batch_size}) exceeds algo.buffer_size ({a.buffer_size})")
     if a.ent_coef != "auto" and not a.ent_coef.startswith("auto_"):

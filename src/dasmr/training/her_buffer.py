@@ -12,6 +12,10 @@ Two changes to SB3's buffer, both leaving its sampling untouched:
   ``desired_goal``. SB3 relabels only ``desired_goal``, so a relabelled transition would show the
   networks two different goals. With ``goal_in_observation`` set, the state's goal entries are
   relabelled too, so every sample is a transition the env could really have produced.
+* SB3 keeps a relabelled transition's stored ``done``, so one whose next centre lies within d_th of
+  its new goal bootstraps on past the goal, while the env itself ends such an episode
+  (``terminate_on_success``). With ``success_threshold_m`` set, such transitions are terminal,
+  again as the env would have produced them.
 """
 
 from __future__ import annotations
@@ -19,8 +23,11 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import torch as th
 from stable_baselines3 import HerReplayBuffer
 from stable_baselines3.common.type_aliases import DictReplayBufferSamples
+
+from dasmr.envs.success import goal_reached
 
 REWARD_INFO_KEYS = ("collision", "out_of_bounds")
 """The info entries :func:`dasmr.envs.reward.compute_reward` reads."""
@@ -28,13 +35,19 @@ REWARD_INFO_KEYS = ("collision", "out_of_bounds")
 
 class SafetyHerReplayBuffer(HerReplayBuffer):
     """HerReplayBuffer storing only ``REWARD_INFO_KEYS`` of each info (when copy_info_dict),
-    and relabelling ``observation[goal_in_observation]`` with the new goal (unless None)."""
+    relabelling ``observation[goal_in_observation]`` with the new goal (unless None), and ending
+    relabelled transitions that reach their new goal within ``success_threshold_m`` (unless None)."""
 
     def __init__(
-        self, *args: Any, goal_in_observation: tuple[int, int] | None = (2, 4), **kwargs: Any
+        self,
+        *args: Any,
+        goal_in_observation: tuple[int, int] | None = (2, 4),
+        success_threshold_m: float | None = None,
+        **kwargs: Any,
     ) -> None:
         super().__init__(*args, **kwargs)
         self.goal_in_observation = goal_in_observation
+        self.success_threshold_m = success_threshold_m
 
     def add(  # type: ignore[override]
         self,
@@ -60,4 +73,8 @@ class SafetyHerReplayBuffer(HerReplayBuffer):
             start, stop = self.goal_in_observation
             for observations in (samples.observations, samples.next_observations):
                 observations["observation"][:, start:stop] = observations["desired_goal"]
+        if self.success_threshold_m is not None:
+            offset = samples.next_observations["achieved_goal"] - samples.observations["desired_goal"]
+            reached = goal_reached(offset.norm(dim=1, keepdim=True), self.success_threshold_m)
+            samples = samples._replace(dones=th.maximum(samples.dones, reached.to(samples.dones.dtype)))
         return samples

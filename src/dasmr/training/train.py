@@ -70,6 +70,9 @@ def build_model(config: RunConfig, env: Monitor, tensorboard_dir: Path) -> OffPo
             "goal_selection_strategy": config.her.goal_selection_strategy,
             "copy_info_dict": config.her.copy_info_dict,
             "goal_in_observation": GOAL_SLOT if config.her.relabel_state_goal else None,
+            "success_threshold_m": (
+                config.env.distance_threshold_m if config.her.relabelled_success_terminates else None
+            ),
         }
     return ALGORITHMS[a.algorithm]("MultiInputPolicy", env, **kwargs)
 
