@@ -80,7 +80,7 @@ def test_unknown_preset():
 
 
 def test_relabelled_success_terminal_needs_terminating_episodes():
-    with pytest.raises(ValueError, match="env.terminate_on_success"):
+    with pytest.raises(ValueError, match=r"env\.terminate_on_success"):
         apply_overrides(
             preset("paper"), ["her.relabelled_success_terminates=true", "env.terminate_on_success=false"]
         )

@@ -108,7 +108,8 @@ def test_relabelled_successes_end_the_transition_when_asked():
     np.random.set_state(rng_state)  # same relabelled goals for both calls
     buffer.success_threshold_m = threshold
     ended = buffer._get_virtual_samples(indices, env_indices)
-    assert np.array_equal(plain.observations["desired_goal"].numpy(), ended.observations["desired_goal"].numpy())
+    goals = ended.observations["desired_goal"].numpy()
+    assert np.array_equal(plain.observations["desired_goal"].numpy(), goals)
     distance = np.linalg.norm(
         ended.next_observations["achieved_goal"].numpy() - ended.observations["desired_goal"].numpy(), axis=1
     )
