@@ -50,6 +50,24 @@ def test_evaluation_is_reproducible(evaluated, smoke_run, tmp_path):
     assert first == second
 
 
+def test_an_exported_policy_evaluates_like_its_run(evaluated, smoke_run, tmp_path):
+    export = tmp_path / "smoke_policy.npz"
+    assert main(["export", str(smoke_run), "--out", str(export)]) == 0
+    out = tmp_path / "eval"
+    assert (
+        main(["evaluate", "--policy", str(export), "--episodes", "3", "--goals", "seen", "--out", str(out)])
+        == 0
+    )
+    from_run = json.loads((evaluated / smoke_run.name / "seen" / "metrics.json").read_text())
+    from_export = json.loads((out / "smoke_policy" / "seen" / "metrics.json").read_text())
+    assert (from_run.pop("label"), from_export.pop("label")) == ("smoke", "smoke_policy")
+    # Same task, same seen goals (the training seed), same actions; dumps so that NaN equals NaN.
+    assert json.dumps(from_export, sort_keys=True) == json.dumps(from_run, sort_keys=True)
+    gif = tmp_path / "episode.gif"
+    assert main(["render", "--policy", str(export), "--goal", "1.0", "1.5", "--out", str(gif)]) == 0
+    assert gif.stat().st_size > 0
+
+
 @pytest.mark.parametrize(
     "args",
     [
@@ -94,6 +112,8 @@ def test_render_writes_a_gif(smoke_run, tmp_path):
         (["render", "{run}", "--goal", "0", "1", "--out", "x.avi"], ".gif or .mp4"),
         (["plot", "trajectories", "{missing}"], "no episode_"),
         (["train", "--resume", "{missing}"], "not a dasmr run directory"),
+        (["evaluate", "--policy", "{missing}"], "no exported policy"),
+        (["render", "--goal", "0", "1"], "exactly one of RUN_DIR"),
     ],
 )
 def test_bad_input_gets_a_clear_error(smoke_run, tmp_path, capsys, args, message):

@@ -5,6 +5,10 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from dasmr.evaluation.campaign import Candidate
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -33,14 +37,26 @@ def _train(args: argparse.Namespace) -> int:
     return 0 if result.finished else 130
 
 
+def _exported(args: argparse.Namespace) -> list[Candidate]:
+    """The --policy files and, with --pretrained, the shipped policy, as evaluation candidates."""
+    from dasmr.evaluation.campaign import candidate_from_export
+
+    candidates = [candidate_from_export(Path(p)) for p in args.policy]
+    if args.pretrained:
+        from dasmr.pretrained import pretrained_path
+
+        candidates.append(candidate_from_export(pretrained_path(), label="pretrained-fast"))
+    return candidates
+
+
 def _evaluate(args: argparse.Namespace) -> int:
     from dasmr.evaluation.campaign import candidate_from_run, evaluate_candidates, planner_candidate
 
-    candidates = [candidate_from_run(Path(r)) for r in args.runs]
+    candidates = [candidate_from_run(Path(r)) for r in args.runs] + _exported(args)
     if args.planner:
         candidates.append(planner_candidate())
     if not candidates:
-        raise ValueError("name at least one RUN_DIR to evaluate (or --planner)")
+        raise ValueError("name at least one RUN_DIR to evaluate (or --pretrained, --policy, --planner)")
     lengths = None
     if args.feasible_spl:
         from dasmr.planning.reference import feasible_lengths
@@ -106,7 +122,10 @@ def _render(args: argparse.Namespace) -> int:
     from dasmr.evaluation.campaign import candidate_from_run
     from dasmr.evaluation.video import render_episode
 
-    candidate = candidate_from_run(Path(args.run))
+    candidates = ([candidate_from_run(Path(args.run))] if args.run else []) + _exported(args)
+    if len(candidates) != 1:
+        raise ValueError("render takes exactly one of RUN_DIR, --pretrained or --policy FILE")
+    candidate = candidates[0]
     out, summary = render_episode(candidate.policy, candidate.env_config, tuple(args.goal), Path(args.out))
     print(f"wrote {out}: {summary}")
     return 0
@@ -146,6 +165,20 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _policy_arguments(parser: argparse.ArgumentParser, verb: str) -> None:
+    parser.add_argument(
+        "--pretrained", action="store_true", help=f"{verb} the policy shipped with the package (no training)"
+    )
+    parser.add_argument(
+        "--policy",
+        action="append",
+        default=[],
+        type=Path,
+        metavar="FILE",
+        help=f"{verb} an exported policy (dasmr export --format npz; repeatable)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
     parser = argparse.ArgumentParser(prog="dasmr", description=__doc__)
@@ -169,6 +202,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     e = sub.add_parser("evaluate", help="evaluate runs on seen/unseen goals (the paper's Table II)")
     e.add_argument("runs", nargs="*", metavar="RUN_DIR")
+    _policy_arguments(e, "also evaluate")
     e.add_argument("--goals", default="both", help="seen | unseen | both | none (default: both)")
     e.add_argument("--episodes", type=int, default=100, help="episodes per goal set (default 100)")
     e.add_argument("--unseen-seed", type=int, default=2024, help="seed of the unseen goals")
@@ -203,7 +237,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_plot)
 
     r = sub.add_parser("render", help="headless video of one episode")
-    r.add_argument("run", metavar="RUN_DIR")
+    r.add_argument("run", nargs="?", metavar="RUN_DIR")
+    _policy_arguments(r, "render")
     r.add_argument("--goal", type=float, nargs=2, required=True, metavar=("X", "Y"))
     r.add_argument("--out", default="episode.gif", help="episode.gif or episode.mp4")
     r.set_defaults(func=_render)

@@ -92,6 +92,7 @@ def export_run(run_dir: Path, fmt: str, out: Path | None = None) -> Path:
         "source": str(run_dir),
         "algorithm": config.algo.algorithm,
         "steps": int(model.num_timesteps),
+        "seed": config.algo.seed,
         "networks": to_dict(config.networks),
         "env": to_dict(config.env),
     }

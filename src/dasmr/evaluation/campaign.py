@@ -6,7 +6,9 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from dasmr.configio import from_dict
 from dasmr.deploy.export import export_policy
+from dasmr.deploy.numpy_policy import NumpyPolicy
 from dasmr.envs.config import EnvConfig
 from dasmr.envs.dasmr_env import DASMRGoalEnv
 from dasmr.evaluation.evaluate import GoalSetResult, check_spaces, evaluate_goal_set, table_markdown
@@ -52,6 +54,17 @@ def candidate_from_run(run_dir: Path) -> Candidate:
         env.close()
     policy = export_policy(model, {"source": str(run_dir)})
     return Candidate(run_dir.name, policy, config.env, config.algo.seed)
+
+
+def candidate_from_export(path: Path, label: str | None = None) -> Candidate:
+    """An exported policy (``dasmr export --format npz``, or a shipped pretrained one) with the env
+    config and training seed its metadata records, so it is evaluated on the task it learned."""
+    path = Path(path)
+    policy = NumpyPolicy.load(path)
+    env_data, seed = policy.metadata.get("env"), policy.metadata.get("seed")
+    if not isinstance(env_data, dict) or not isinstance(seed, int):
+        raise ValueError(f"{path} lacks the env config or training seed: re-export it with dasmr export")
+    return Candidate(label or path.stem, policy, from_dict(EnvConfig, env_data), seed)
 
 
 def planner_candidate(env_config: EnvConfig | None = None, training_seed: int = 9527) -> Candidate:
