@@ -163,3 +163,7 @@ def test_reproduce_writes_a_report_and_resumes(tmp_path):
     model_time = (out / "run" / "model.zip").stat().st_mtime_ns
     assert main(args) == 0  # a finished run is kept, only re-evaluated
     assert (out / "run" / "model.zip").stat().st_mtime_ns == model_time
+    table = (out / "table.md").read_text()
+    assert main([*args, "--set", "algo.seed=1"]) == 2  # another config: refused, report kept
+    assert (out / "table.md").read_text() == table
+    assert (out / "run" / "model.zip").stat().st_mtime_ns == model_time

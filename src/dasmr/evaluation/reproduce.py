@@ -16,7 +16,7 @@ from dasmr.evaluation.evaluate import load_goal_set
 from dasmr.plotting.curves import plot_curves
 from dasmr.plotting.trajectories import plot_episodes
 from dasmr.training.config import RunConfig
-from dasmr.training.rundir import CONFIG
+from dasmr.training.rundir import CONFIG, load_run_config
 from dasmr.training.train import train
 
 
@@ -34,6 +34,11 @@ def reproduce(config: RunConfig, folder: Path, episodes: int = 100, progress: bo
     folder = Path(folder)
     run_dir = folder / "run"
     resume = (run_dir / CONFIG).is_file()
+    if resume and load_run_config(run_dir) != config:
+        raise ValueError(
+            f"{run_dir} holds a run with another config than the one asked for: "
+            "give another --out, or the same preset and --set options as before to resume it"
+        )
     result = train(None if resume else config, run_dir, resume=resume, progress=progress)
     if not result.finished:
         return Report(folder, "", finished=False)
