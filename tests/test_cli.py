@@ -113,6 +113,7 @@ def test_render_writes_a_gif(smoke_run, tmp_path):
         (["plot", "trajectories", "{missing}"], "no episode_"),
         (["train", "--resume", "{missing}"], "not a dasmr run directory"),
         (["evaluate", "--policy", "{missing}"], "no exported policy"),
+        (["train", "--preset", "smoke", "--total-steps", "900"], "--total-steps extends"),
         (["render", "--goal", "0", "1"], "exactly one of RUN_DIR"),
     ],
 )

@@ -25,8 +25,17 @@ def _train(args: argparse.Namespace) -> int:
         config = apply_overrides(preset(args.preset), args.set)
         run_dir = Path(args.run_dir or f"runs/{args.preset}-s{config.algo.seed}")
     print(f"dasmr train: {run_dir} on {device_summary()}", file=sys.stderr)
+    if args.total_steps is not None and args.resume is None:
+        raise ValueError(
+            "--total-steps extends a run given with --resume; for a new run use --set algo.total_timesteps=N"
+        )
     result = train(
-        config, run_dir, resume=args.resume is not None, force=args.force, progress=not args.no_progress
+        config,
+        run_dir,
+        resume=args.resume is not None,
+        force=args.force,
+        progress=not args.no_progress,
+        total_timesteps=args.total_steps,
     )
     state = "finished" if result.finished else f"stopped by {result.stop_reason}"
     print(
@@ -196,6 +205,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     t.add_argument("--run-dir", help="where the run goes (default: runs/<preset>-s<seed>)")
     t.add_argument("--resume", metavar="RUN_DIR", help="continue a run from its newest checkpoint")
+    t.add_argument(
+        "--total-steps",
+        type=int,
+        metavar="N",
+        help="with --resume: train the run on to N steps in all (also a finished run)",
+    )
     t.add_argument("--force", action="store_true", help="delete an existing run directory first")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     t.set_defaults(func=_train)

@@ -186,3 +186,19 @@ def test_resume_before_any_checkpoint_starts_over_cleanly(tmp_path):
     with open(run_dir / "progress.csv", newline="") as handle:
         rows = list(csv.DictReader(handle))
     assert [int(r["episodes"]) for r in rows] == list(range(1, len(rows) + 1))
+
+
+def test_a_finished_run_trains_on_to_a_new_total(tmp_path):
+    config = apply_overrides(smoke(), ["algo.total_timesteps=400"])
+    run_dir = tmp_path / "run"
+    assert train(config, run_dir, progress=False).steps == 400
+    with pytest.raises(ValueError, match="must be larger"):
+        train(None, run_dir, resume=True, progress=False, total_timesteps=400)
+    result = train(None, run_dir, resume=True, progress=False, total_timesteps=600)
+    assert result.finished and result.steps == 600
+    assert load_run_config(run_dir).algo.total_timesteps == 600
+    assert load_run_model(run_dir).num_timesteps == 600
+    assert (run_dir / "model_step_400.zip").is_file()  # the earlier final model is kept
+    with open(run_dir / "progress.csv", newline="") as handle:
+        episodes = [int(r["episodes"]) for r in csv.DictReader(handle)]
+    assert episodes == list(range(1, len(episodes) + 1)) and len(episodes) >= 5

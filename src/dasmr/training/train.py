@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -13,6 +13,7 @@ from stable_baselines3.common.callbacks import CallbackList
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
+from dasmr.configio import write_json
 from dasmr.envs.config import EnvConfig
 from dasmr.envs.dasmr_env import DASMRGoalEnv
 from dasmr.training.callbacks import Checkpointer, EpisodeLogger, ProgressBar, StopOnSignal
@@ -20,7 +21,7 @@ from dasmr.training.checkpoint import latest_checkpoint
 from dasmr.training.config import RunConfig
 from dasmr.training.her_buffer import SafetyHerReplayBuffer
 from dasmr.training.monitor import CSV_NAME, EpisodeLog
-from dasmr.training.rundir import FINAL_MODEL, TENSORBOARD, create_run_dir, load_run_config
+from dasmr.training.rundir import CONFIG, FINAL_MODEL, TENSORBOARD, create_run_dir, load_run_config
 
 GOAL_SLOT = (2, 4)
 """Where X_d sits in the env's 16-number observation (see DASMRGoalEnv's observation table)."""
@@ -84,13 +85,15 @@ def train(
     resume: bool = False,
     force: bool = False,
     progress: bool = True,
+    total_timesteps: int | None = None,
 ) -> TrainResult:
     """Train (or continue training) a policy into ``run_dir``.
 
     New run: ``config`` is required; the directory must not exist unless ``force``.
     ``resume``: the run's own config.json is used (``config`` must be None) and training
     continues from the newest complete checkpoint, with step counter, replay buffer and the
-    progress CSV continuing where the checkpoint left them.
+    progress CSV continuing where the checkpoint left them. With ``total_timesteps`` a resumed
+    run (finished or not) trains on to that many steps; config.json records the new total.
     """
     # 1. The run directory and the resolved config.
     run_dir = Path(run_dir)
@@ -99,9 +102,13 @@ def train(
             raise ValueError("resume continues a run with its own config.json: pass no config")
         config = load_run_config(run_dir)
         checkpoint = latest_checkpoint(run_dir)
+        if total_timesteps is not None:
+            config = extend_run(run_dir, config, checkpoint.step if checkpoint else 0, total_timesteps)
     else:
         if config is None:
             raise ValueError("a new run needs a config")
+        if total_timesteps is not None:
+            raise ValueError("total_timesteps extends a resumed run; set algo.total_timesteps for a new one")
         create_run_dir(run_dir, config, force)
         checkpoint = None
 
@@ -153,6 +160,24 @@ def train(
     if stopper.requested is not None:
         return TrainResult(run_dir, checkpointer.last_saved_step, False, stopper.requested)
     return TrainResult(run_dir, int(model.num_timesteps), True, None)
+
+
+def extend_run(run_dir: Path, config: RunConfig, step: int, total_timesteps: int) -> RunConfig:
+    """``config`` with a new ``algo.total_timesteps``, written to the run's config.json.
+
+    The new total must lie beyond the checkpoint the run resumes from; nothing else changes, so
+    the run stays one run (one config, one CSV, one buffer). A finished run's final model is
+    kept as ``model_step_<old total>.zip``, so that the run's model is never a stale one."""
+    if total_timesteps <= step:
+        raise ValueError(
+            f"{run_dir} resumes from step {step}: a new total must be larger, got {total_timesteps}"
+        )
+    final = run_dir / FINAL_MODEL
+    if final.is_file():
+        os.replace(final, run_dir / f"model_step_{config.algo.total_timesteps}.zip")
+    extended = replace(config, algo=replace(config.algo, total_timesteps=total_timesteps))
+    write_json(run_dir / CONFIG, extended)
+    return extended
 
 
 def device_summary() -> str:
