@@ -190,11 +190,13 @@ def _policy_arguments(parser: argparse.ArgumentParser, verb: str) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
+    from dasmr.training.presets import PRESETS
+
     parser = argparse.ArgumentParser(prog="dasmr", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
 
-    t = sub.add_parser("train", help="train a policy (presets: paper, baseline, smoke)")
-    t.add_argument("--preset", default="paper", help="paper | baseline | smoke (default: paper)")
+    t = sub.add_parser("train", help=f"train a policy (presets: {', '.join(PRESETS)})")
+    t.add_argument("--preset", default="paper", help=f"{' | '.join(PRESETS)} (default: paper)")
     t.add_argument(
         "--set",
         action="append",
@@ -270,7 +272,7 @@ def build_parser() -> argparse.ArgumentParser:
     n.set_defaults(func=_plan)
 
     q = sub.add_parser("reproduce", help="train a preset, evaluate seen/unseen, write a report")
-    q.add_argument("--preset", default="paper", help="paper | baseline | smoke (default: paper)")
+    q.add_argument("--preset", default="fast", help=f"{' | '.join(PRESETS)} (default: fast)")
     q.add_argument("--set", action="append", default=[], metavar="SECTION.FIELD=VALUE")
     q.add_argument("--episodes", type=int, default=100, help="episodes per goal set")
     q.add_argument("--out", help="report directory (default: reports/<preset>)")

@@ -30,6 +30,20 @@ def test_baseline_is_plain_sac_dense_no_her_same_budget():
     assert b.networks == p.networks and b.algo.total_timesteps == p.algo.total_timesteps
 
 
+def test_fast_keeps_the_papers_task_reward_and_method():
+    f, p = preset("fast"), preset("paper")
+    assert f.env == p.env  # same robot, scene, goals, reward, state, action, episode limit
+    assert f.algo.algorithm == "crossq" and f.her.enabled and f.her.n_sampled_goal == 16
+    assert f.algo.train_freq == f.algo.gradient_steps  # update-to-data ratio 1, as the paper
+    assert f.algo.total_timesteps < p.algo.total_timesteps
+
+
+def test_baseline_fast_is_the_baseline_on_the_fast_budget():
+    bf, b, f = preset("baseline-fast"), preset("baseline"), preset("fast")
+    assert bf.env == b.env and bf.her == b.her and bf.algo.algorithm == "sac"
+    assert bf.networks == f.networks and bf.algo.total_timesteps == f.algo.total_timesteps
+
+
 @pytest.mark.parametrize("name", sorted(PRESETS))
 def test_config_round_trips_through_json(name):
     c = preset(name)
@@ -75,7 +89,7 @@ def test_bad_overrides_name_the_field(override, message):
 
 
 def test_unknown_preset():
-    with pytest.raises(ValueError, match="paper, baseline, smoke"):
+    with pytest.raises(ValueError, match="fast, paper, baseline, baseline-fast, smoke"):
         preset("fastest")
 
 

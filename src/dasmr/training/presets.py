@@ -1,12 +1,16 @@
 """Named training presets.
 
 * ``paper``: Table I and Section IV of the paper exactly (SBX CrossQ + HER, 300k steps).
+* ``fast``: the paper's method (CrossQ + HER, same reward, state and action) tuned for a CPU
+  budget; every setting it changes, and why, is in :func:`fast` and docs/training.md.
 * ``baseline``: the paper's "standard DRL" comparison: plain SAC, no HER, dense reward (minus the
   distance to the goal plus the same safety penalties), the same networks and budget.
 * ``smoke``: a few hundred steps with small networks and short episodes, for tests.
 """
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 from dasmr.envs.config import EnvConfig
 from dasmr.training.config import AlgoConfig, HerConfig, LogConfig, NetworkConfig, RunConfig
@@ -20,6 +24,27 @@ def paper() -> RunConfig:
     must come after the first episode can have ended (800 steps at most); 1000 adds a margin.
     """
     return RunConfig()
+
+
+def fast() -> RunConfig:
+    """The paper's method on a 2-core CPU budget: 200,000 steps, about 35-40 minutes here.
+
+    Changes to :func:`paper`, each measured in docs/training.md's lever study:
+
+    * critics 2x256 instead of 2x1024: a quarter of the update cost (8.9 vs 58 ms per update).
+    * gamma 0.995 instead of 0.99: at 40 Hz a goal is 200-500 steps away; 0.995 tripled the
+      success rate at 100k steps against 0.99 (0.998 was worse).
+    * relabelled transitions that reach their new goal are terminal, as the env's own episodes
+      are (``her.relabelled_success_terminates``).
+    * updates in blocks of 8 (train_freq = gradient_steps = 8): the same update-to-data ratio of
+      1, with the replay sampling and the jitted update loop amortised over 8 steps (1.3x faster).
+    * 200,000 steps instead of 300,000.
+    """
+    return RunConfig(
+        algo=AlgoConfig(total_timesteps=200_000, gamma=0.995, train_freq=8, gradient_steps=8),
+        her=HerConfig(relabelled_success_terminates=True),
+        networks=NetworkConfig(critic_units=(256, 256)),
+    )
 
 
 def baseline() -> RunConfig:
@@ -41,7 +66,18 @@ def smoke() -> RunConfig:
     )
 
 
-PRESETS = {"paper": paper, "baseline": baseline, "smoke": smoke}
+def baseline_fast() -> RunConfig:
+    """The standard-DRL baseline on the ``fast`` preset's budget: its steps and networks."""
+    base, budget = baseline(), fast()
+    return RunConfig(
+        env=base.env,
+        algo=replace(base.algo, total_timesteps=budget.algo.total_timesteps),
+        her=base.her,
+        networks=budget.networks,
+    )
+
+
+PRESETS = {"fast": fast, "paper": paper, "baseline": baseline, "baseline-fast": baseline_fast, "smoke": smoke}
 
 
 def preset(name: str) -> RunConfig:
