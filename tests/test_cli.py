@@ -76,6 +76,7 @@ def test_an_exported_policy_evaluates_like_its_run(evaluated, smoke_run, tmp_pat
         ["goalmap", "{grid}"],
         ["icr", "--v", "0.4", "--omega", "-0.5"],
         ["curves", "{run}", "{run}"],
+        ["curves", "{run}", "--x", "minutes"],
     ],
 )
 def test_plot_commands_write_nonblank_figures(evaluated, smoke_run, tmp_path, args):

@@ -95,7 +95,7 @@ def _plot(args: argparse.Namespace) -> int:
     elif args.kind == "curves":
         from dasmr.plotting.curves import plot_curves
 
-        out = plot_curves([Path(p) for p in args.paths], Path(args.out or "curves.png"))
+        out = plot_curves([Path(p) for p in args.paths], Path(args.out or "curves.png"), x_axis=args.x)
     else:
         from dasmr.evaluation.evaluate import load_goal_set
 
@@ -250,6 +250,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--omega", type=float, default=0.5, help="icr: yaw-rate command [rad/s]")
     p.add_argument("--episodes", default="0,1,2", help="trajectories: episode indices (0,1,2)")
     p.add_argument("--overlay", action="store_true", help="trajectories: all paths in one panel")
+    p.add_argument(
+        "--x", choices=["steps", "minutes"], default="steps", help="curves: x axis, env steps or wall-clock"
+    )
     p.add_argument("--out", help="output file (.png, .svg or .pdf)")
     p.set_defaults(func=_plot)
 

@@ -10,6 +10,7 @@ import json
 from collections import defaultdict
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Literal
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -41,8 +42,22 @@ def _group_key(run_dir: Path) -> str:
     return json.dumps(config, sort_keys=True)
 
 
-def plot_curves(run_dirs: Sequence[Path], out: Path, labels: Sequence[str] | None = None) -> Path:
-    """SR [%] and mean episode reward against env steps; seeds of one config as mean and band."""
+XAxis = Literal["steps", "minutes"]
+X_COLUMNS: dict[str, tuple[str, float, str]] = {
+    "steps": ("steps", 1.0, "environment steps"),
+    "minutes": ("wall_time_s", 1 / 60, "training wall-clock [min]"),
+}
+"""Per x axis: the progress column, its scale and the axis label."""
+
+
+def plot_curves(
+    run_dirs: Sequence[Path], out: Path, labels: Sequence[str] | None = None, x_axis: XAxis = "steps"
+) -> Path:
+    """SR [%] and mean episode reward against env steps or training wall-clock (minutes); seeds of
+    one config as mean and band."""
+    if x_axis not in X_COLUMNS:
+        raise ValueError(f"x axis must be one of {', '.join(X_COLUMNS)}, got {x_axis!r}")
+    column, x_scale, x_label = X_COLUMNS[x_axis]
     if not run_dirs:
         raise ValueError("name at least one run directory")
     groups: dict[str, list[Path]] = defaultdict(list)
@@ -54,17 +69,17 @@ def plot_curves(run_dirs: Sequence[Path], out: Path, labels: Sequence[str] | Non
         data = [read_progress(r) for r in runs]
         for ax, key, scale in ((ax_sr, "success_rate", 100.0), (ax_r, "mean_reward", 1.0)):
             if len(data) == 1:
-                ax.plot(data[0]["steps"], scale * data[0][key], lw=1.2, label=label)
+                ax.plot(x_scale * data[0][column], scale * data[0][key], lw=1.2, label=label)
                 continue
-            grid = np.linspace(0, min(d["steps"].max() for d in data), 200)
-            values = np.array([np.interp(grid, d["steps"], scale * d[key]) for d in data])
+            grid = np.linspace(0, min(x_scale * d[column].max() for d in data), 200)
+            values = np.array([np.interp(grid, x_scale * d[column], scale * d[key]) for d in data])
             (line,) = ax.plot(grid, values.mean(axis=0), lw=1.2, label=f"{label} (n={len(data)})")
             ax.fill_between(grid, values.min(axis=0), values.max(axis=0), color=line.get_color(), alpha=0.2)
     ax_sr.set_ylabel("success rate, last 100 episodes [%]")
     ax_sr.set_ylim(0, 100)
     ax_r.set_ylabel("mean episode reward, last 100 episodes")
     for ax in (ax_sr, ax_r):
-        ax.set_xlabel("environment steps")
+        ax.set_xlabel(x_label)
         ax.grid(alpha=0.3)
     ax_sr.legend(fontsize=7)
     return save_figure(fig, out)
