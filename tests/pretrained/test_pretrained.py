@@ -32,7 +32,7 @@ def test_it_was_trained_on_the_papers_task():
 
 def test_it_drives_to_unseen_goals():
     candidate = candidate_from_export(pretrained_path())
-    goals = unseen_goals(candidate.env_config, 10)
+    goals = unseen_goals(candidate.env_config, 20)
     env = DASMRGoalEnv(candidate.env_config)
     try:
         episodes = run_episodes(env, candidate.policy, goals)
@@ -40,8 +40,10 @@ def test_it_drives_to_unseen_goals():
         env.close()
     final = np.array([e.distance[-1] for e in episodes])
     start = np.array([e.distance[0] for e in episodes])
-    assert sum(succeeded(e) for e in episodes) >= 3
-    assert np.median(final) < 0.5 * np.median(start)
+    # The shipped policy scores 55 % on the 100 unseen goals (docs/results.md); random actions
+    # never reach these goals and end about where they start.
+    assert sum(succeeded(e) for e in episodes) >= 5
+    assert np.median(final) < 0.25 * np.median(start)
 
 
 def test_unknown_pretrained_name_lists_the_shipped_ones():
