@@ -47,7 +47,7 @@ def test_it_drives_to_unseen_goals():
 
 
 def test_unknown_pretrained_name_lists_the_shipped_ones():
-    with pytest.raises(FileNotFoundError, match="shipped: .*fast"):
+    with pytest.raises(FileNotFoundError, match=r"shipped: .*fast"):
         pretrained_path("nope")
 
 
