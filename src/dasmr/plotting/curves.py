@@ -1,6 +1,7 @@
 """Training curves from run directories' progress CSVs: success rate and mean episode reward.
 
-Runs sharing a config apart from the seed are drawn as their mean with a min-max band.
+Runs sharing a config apart from the seed, the run length and the logging are drawn as their mean
+with a min-max band, up to the shortest run's end.
 """
 
 from __future__ import annotations
@@ -33,12 +34,15 @@ def read_progress(run_dir: Path) -> dict[str, np.ndarray]:
 
 
 def _group_key(run_dir: Path) -> str:
-    """Runs whose configs differ only by seed share a key."""
+    """Runs whose configs differ only by seed, total steps or logging share a key: up to the end
+    of the shorter one they are the same learning process."""
     config_path = Path(run_dir) / CONFIG
     if not config_path.is_file():
         return Path(run_dir).name
     config = json.loads(config_path.read_text())
-    config.get("algo", {}).pop("seed", None)
+    config.pop("log", None)
+    for field in ("seed", "total_timesteps"):
+        config.get("algo", {}).pop(field, None)
     return json.dumps(config, sort_keys=True)
 
 
