@@ -172,7 +172,8 @@ class DASMRGoalEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         obs = self._observe(state)
         distance = self._distance(obs)
         collision = state.obstacle_distance_m < self.config.collision_margin_m
-        info = self._info(state, distance, collision, False, {}, None)
+        reached = bool(goal_reached(distance, self.config.distance_threshold_m))
+        info = self._info(state, distance, reached, collision, False, {}, None)
         return obs, info
 
     def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
@@ -198,12 +199,12 @@ class DASMRGoalEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         terms = reward_module.reward_terms(self.config, distance, collision, out_of_bounds)
         reward = float(sum(terms.values()))
         # 5. terminated
-        reached = goal_reached(distance, self.config.distance_threshold_m)
+        reached = bool(goal_reached(distance, self.config.distance_threshold_m))
         terminated = self.config.terminate_on_success and reached
         # 6. truncated
         truncated = out_of_bounds or self._steps >= self.config.max_episode_steps
         # 7. info
-        info = self._info(state, distance, collision, out_of_bounds, terms, command)
+        info = self._info(state, distance, reached, collision, out_of_bounds, terms, command)
         if self.render_mode == "human":
             self._hold_real_time()
         return obs, reward, terminated, truncated, info
@@ -280,12 +281,12 @@ class DASMRGoalEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self,
         state: RobotState,
         distance: float,
+        reached: bool,
         collision: bool,
         out_of_bounds: bool,
         terms: dict[str, float],
         command: SaturatedCommand | None,
     ) -> dict[str, Any]:
-        reached = bool(goal_reached(distance, self.config.distance_threshold_m))
         info: dict[str, Any] = {
             "is_success": is_success(reached, self._collided, self._left_workspace),
             "goal_reached": reached,

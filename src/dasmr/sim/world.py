@@ -240,8 +240,10 @@ class World:
         cache, which makes every episode bit-identical to a fresh world's.
         """
         p.restoreState(self._snapshot, physicsClientId=self._cid)
-        self.command((0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0))
-        if pose is not None:
+        # Motor targets are not part of a snapshot: zero them (_reset_pose does it for a pose).
+        if pose is None:
+            self.command((0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0))
+        else:
             self._reset_pose((pose[0], pose[1]), pose[2])
 
     def command(self, steering_rad: tuple[float, ...], spin_rad_s: tuple[float, ...]) -> None:
