@@ -73,3 +73,17 @@ def test_bad_export_file(tmp_path):
     np.savez(bad, x=np.zeros(2))
     with pytest.raises(ValueError, match="not a readable dasmr policy export"):
         NumpyPolicy.load(bad)
+
+
+def test_sac_baseline_actor_exports_too(tmp_path):
+    from dasmr.deploy.export import export_policy
+    from dasmr.training.config import apply_overrides
+    from dasmr.training.presets import smoke
+    from dasmr.training.train import build_model, make_env
+
+    config = apply_overrides(smoke(), ["algo.algorithm=sac", "her.enabled=false", "env.reward_type=dense"])
+    model = build_model(config, make_env(config.env), tmp_path)
+    obs = random_observations(500, seed=1)
+    expected, _ = model.predict(obs, deterministic=True)
+    actions, _ = export_policy(model, {}).predict(obs)
+    assert np.abs(actions - expected).max() < 1e-5

@@ -39,9 +39,9 @@ def _norm_affine(params: dict[str, Any], stats: dict[str, Any]) -> tuple[np.ndar
 def export_policy(model: OffPolicyAlgorithm, metadata: dict[str, object]) -> NumpyPolicy:
     """The deterministic actor of an SBX CrossQ or SAC model as a numpy MLP."""
     state = model.policy.actor_state
-    params = {
-        k: {n: np.asarray(v, np.float64) for n, v in layer.items()} for k, layer in state.params.items()
-    }
+    # SAC's actor state holds its variables under the "params" collection, CrossQ's directly.
+    tree = state.params.get("params", state.params)
+    params = {k: {n: np.asarray(v, np.float64) for n, v in layer.items()} for k, layer in tree.items()}
     stats = getattr(state, "batch_stats", None) or {}
     dense = sorted((k for k in params if k.startswith("Dense_")), key=lambda k: int(k.split("_")[1]))
     hidden, mean_head = dense[:-2], dense[-2]  # the last two heads: mean, log_std
