@@ -119,3 +119,15 @@ def test_relabelled_successes_end_the_transition_when_asked():
     assert np.all(dones[reached] == 1.0)
     np.testing.assert_array_equal(dones[~reached], plain.dones.numpy().ravel()[~reached])
     assert plain.dones.numpy().ravel()[reached].min() == 0.0  # SB3 alone would bootstrap on
+
+
+def test_a_buffer_pickled_before_the_options_existed_still_samples():
+    import pickle
+
+    buffer, _ = fill_buffer(copy_info_dict=True)
+    del buffer.success_threshold_m, buffer.goal_in_observation  # as in an older checkpoint
+    old = pickle.loads(pickle.dumps(buffer))
+    old.set_env(buffer.env)  # as model.load_replay_buffer does
+    indices = np.arange(old.size())
+    samples = old._get_virtual_samples(indices, np.zeros_like(indices))
+    assert samples.dones.shape[0] == len(indices)

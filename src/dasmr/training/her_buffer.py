@@ -38,6 +38,11 @@ class SafetyHerReplayBuffer(HerReplayBuffer):
     relabelling ``observation[goal_in_observation]`` with the new goal (unless None), and ending
     relabelled transitions that reach their new goal within ``success_threshold_m`` (unless None)."""
 
+    # Class-level defaults: buffers pickled in checkpoints written before an option existed load
+    # without its instance attribute and then behave as before it existed.
+    goal_in_observation: tuple[int, int] | None = None
+    success_threshold_m: float | None = None
+
     def __init__(
         self,
         *args: Any,
