@@ -52,9 +52,9 @@ def _exported(args: argparse.Namespace) -> list[Candidate]:
 
     candidates = [candidate_from_export(Path(p)) for p in args.policy]
     if args.pretrained:
-        from dasmr.pretrained import pretrained_path
+        from dasmr.pretrained import DEFAULT, pretrained_path
 
-        candidates.append(candidate_from_export(pretrained_path(), label="pretrained-fast"))
+        candidates.append(candidate_from_export(pretrained_path(), label=f"pretrained-{DEFAULT}"))
     return candidates
 
 

@@ -125,7 +125,7 @@ def test_a_buffer_pickled_before_the_options_existed_still_samples():
     import pickle
 
     buffer, _ = fill_buffer(copy_info_dict=True)
-    del buffer.success_threshold_m, buffer.goal_in_observation  # as in an older checkpoint
+    del buffer.success_threshold_m  # as in a checkpoint from before the option
     old = pickle.loads(pickle.dumps(buffer))
     old.set_env(buffer.env)  # as model.load_replay_buffer does
     indices = np.arange(old.size())

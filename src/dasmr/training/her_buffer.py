@@ -38,9 +38,8 @@ class SafetyHerReplayBuffer(HerReplayBuffer):
     relabelling ``observation[goal_in_observation]`` with the new goal (unless None), and ending
     relabelled transitions that reach their new goal within ``success_threshold_m`` (unless None)."""
 
-    # Class-level defaults: buffers pickled in checkpoints written before an option existed load
-    # without its instance attribute and then behave as before it existed.
-    goal_in_observation: tuple[int, int] | None = None
+    # Class-level default: buffers pickled in checkpoints written before this option existed load
+    # without the instance attribute and then behave as before it existed.
     success_threshold_m: float | None = None
 
     def __init__(

@@ -69,10 +69,9 @@ def smoke() -> RunConfig:
 def baseline_fast() -> RunConfig:
     """The standard-DRL baseline on the ``fast`` preset's budget: its steps and networks."""
     base, budget = baseline(), fast()
-    return RunConfig(
-        env=base.env,
+    return replace(
+        base,
         algo=replace(base.algo, total_timesteps=budget.algo.total_timesteps),
-        her=base.her,
         networks=budget.networks,
     )
 

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import json
+import os
 import platform
 import shutil
 import subprocess
+from dataclasses import replace
 from importlib import metadata
 from pathlib import Path
 
@@ -54,6 +56,24 @@ def load_run_config(run_dir: Path) -> RunConfig:
     if not path.is_file():
         raise FileNotFoundError(f"{run_dir} is not a dasmr run directory: it has no {CONFIG}")
     return read_json(path, RunConfig)
+
+
+def extend_run(run_dir: Path, config: RunConfig, step: int, total_timesteps: int) -> RunConfig:
+    """``config`` with a new ``algo.total_timesteps``, written to the run's config.json.
+
+    The new total must lie beyond the checkpoint the run resumes from; nothing else changes, so
+    the run stays one run (one config, one CSV, one buffer). A finished run's final model is
+    kept as ``model_step_<old total>.zip``, so that the run's model is never a stale one."""
+    if total_timesteps <= step:
+        raise ValueError(
+            f"{run_dir} resumes from step {step}: a new total must be larger, got {total_timesteps}"
+        )
+    final = run_dir / FINAL_MODEL
+    if final.is_file():
+        os.replace(final, run_dir / f"model_step_{config.algo.total_timesteps}.zip")
+    extended = replace(config, algo=replace(config.algo, total_timesteps=total_timesteps))
+    write_json(run_dir / CONFIG, extended)
+    return extended
 
 
 def provenance() -> dict[str, object]:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -13,7 +13,6 @@ from stable_baselines3.common.callbacks import CallbackList
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
-from dasmr.configio import write_json
 from dasmr.envs.config import EnvConfig
 from dasmr.envs.dasmr_env import DASMRGoalEnv
 from dasmr.training.callbacks import Checkpointer, EpisodeLogger, ProgressBar, StopOnSignal
@@ -21,7 +20,7 @@ from dasmr.training.checkpoint import latest_checkpoint
 from dasmr.training.config import RunConfig
 from dasmr.training.her_buffer import SafetyHerReplayBuffer
 from dasmr.training.monitor import CSV_NAME, EpisodeLog
-from dasmr.training.rundir import CONFIG, FINAL_MODEL, TENSORBOARD, create_run_dir, load_run_config
+from dasmr.training.rundir import FINAL_MODEL, TENSORBOARD, create_run_dir, extend_run, load_run_config
 
 GOAL_SLOT = (2, 4)
 """Where X_d sits in the env's 16-number observation (see DASMRGoalEnv's observation table)."""
@@ -160,24 +159,6 @@ def train(
     if stopper.requested is not None:
         return TrainResult(run_dir, checkpointer.last_saved_step, False, stopper.requested)
     return TrainResult(run_dir, int(model.num_timesteps), True, None)
-
-
-def extend_run(run_dir: Path, config: RunConfig, step: int, total_timesteps: int) -> RunConfig:
-    """``config`` with a new ``algo.total_timesteps``, written to the run's config.json.
-
-    The new total must lie beyond the checkpoint the run resumes from; nothing else changes, so
-    the run stays one run (one config, one CSV, one buffer). A finished run's final model is
-    kept as ``model_step_<old total>.zip``, so that the run's model is never a stale one."""
-    if total_timesteps <= step:
-        raise ValueError(
-            f"{run_dir} resumes from step {step}: a new total must be larger, got {total_timesteps}"
-        )
-    final = run_dir / FINAL_MODEL
-    if final.is_file():
-        os.replace(final, run_dir / f"model_step_{config.algo.total_timesteps}.zip")
-    extended = replace(config, algo=replace(config.algo, total_timesteps=total_timesteps))
-    write_json(run_dir / CONFIG, extended)
-    return extended
 
 
 def device_summary() -> str:
