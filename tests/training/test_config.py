@@ -81,6 +81,8 @@ def test_overrides_are_typed():
         ("env.distance_threshold_m=-1", "distance_threshold_m"),
         ("her.copy_info_dict=1", "true or false"),
         ("algo.batch_size", "section.field=value"),
+        ("algo.exploration_hold_steps=0", "exploration_hold_steps must be a positive integer"),
+        ("algo.exploration_hold_steps=3", "must divide algo.train_freq"),
     ],
 )
 def test_bad_overrides_name_the_field(override, message):

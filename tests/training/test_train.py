@@ -202,3 +202,24 @@ def test_a_finished_run_trains_on_to_a_new_total(tmp_path):
     with open(run_dir / "progress.csv", newline="") as handle:
         episodes = [int(r["episodes"]) for r in csv.DictReader(handle)]
     assert episodes == list(range(1, len(episodes) + 1)) and len(episodes) >= 5
+
+
+@pytest.mark.parametrize("hold", [1, 4])
+def test_exploration_noise_is_held_for_the_configured_steps(tmp_path, hold):
+    """With hold > 1 the stochastic actor reuses one noise draw until SB3 asks for a new one."""
+    from dasmr.training.train import build_model, make_env
+
+    config = apply_overrides(
+        smoke(), ["algo.train_freq=8", "algo.gradient_steps=8", f"algo.exploration_hold_steps={hold}"]
+    )
+    model = build_model(config, make_env(config.env), tmp_path)
+    assert model.sde_sample_freq == (hold if hold > 1 else -1)
+    assert model.use_sde_at_warmup == (hold > 1)
+    obs = observations(1)[0]
+    first, _ = model.predict(obs, deterministic=False)
+    again, _ = model.predict(obs, deterministic=False)
+    model.actor.reset_noise()
+    redrawn, _ = model.predict(obs, deterministic=False)
+    # Held: the same observation gives the same noisy action until the noise is redrawn.
+    assert np.array_equal(first, again) == (hold > 1)
+    assert not np.array_equal(first, redrawn)

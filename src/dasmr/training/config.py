@@ -72,6 +72,12 @@ class AlgoConfig:
     """Gradient steps per update phase (update-to-data ratio = gradient_steps / train_freq)."""
     policy_delay: int = 3
     """CrossQ: critic updates per actor update (sbx default)."""
+    exploration_hold_steps: int = 1
+    """Control steps for which the actor's exploration noise is held (1: fresh Gaussian noise every
+    step, SAC's default). Above 1, SBX's held-noise switch (``use_sde``) keeps the same standard
+    normal draw for this many steps, from the first step on (random warm-up actions included), so
+    the exploration survives the actuators' ramps; it must divide ``train_freq``, since SB3 also
+    redraws the noise at the start of every collection phase."""
     ent_coef: str = "auto"
     """Entropy coefficient, "auto" to learn it, or a number as text ("0.1")."""
     seed: int = 9527
@@ -121,6 +127,7 @@ def validate(config: RunConfig) -> None:
         "algo.train_freq": a.train_freq,
         "algo.gradient_steps": a.gradient_steps,
         "algo.policy_delay": a.policy_delay,
+        "algo.exploration_hold_steps": a.exploration_hold_steps,
         "her.n_sampled_goal": config.her.n_sampled_goal,
         "log.log_every_episodes": config.log.log_every_episodes,
         "log.window_episodes": config.log.window_episodes,
@@ -142,6 +149,11 @@ def validate(config: RunConfig) -> None:
         raise ValueError(
             "her.relabelled_success_terminates needs env.terminate_on_success=true "
             "(relabelled transitions end where the env's own episodes end)"
+        )
+    if a.train_freq % a.exploration_hold_steps:
+        raise ValueError(
+            f"algo.exploration_hold_steps ({a.exploration_hold_steps}) must divide algo.train_freq "
+            f"({a.train_freq}): the noise is redrawn at every collection phase anyway"
         )
     if a.batch_size > a.buffer_size:
         raise ValueError(f"algo.batch_size ({a.batch_size}) exceeds algo.buffer_size ({a.buffer_size})")
