@@ -83,6 +83,7 @@ def test_overrides_are_typed():
         ("algo.batch_size", "section.field=value"),
         ("algo.exploration_hold_steps=0", "exploration_hold_steps must be a positive integer"),
         ("algo.exploration_hold_steps=3", "must divide algo.train_freq"),
+        ('algo.target_entropy="low"', "target_entropy must be 'auto' or a number"),
     ],
 )
 def test_bad_overrides_name_the_field(override, message):

@@ -223,3 +223,12 @@ def test_exploration_noise_is_held_for_the_configured_steps(tmp_path, hold):
     # Held: the same observation gives the same noisy action until the noise is redrawn.
     assert np.array_equal(first, again) == (hold > 1)
     assert not np.array_equal(first, redrawn)
+
+
+@pytest.mark.parametrize(("setting", "expected"), [("auto", -2.0), ("-6", -6.0)])
+def test_target_entropy_reaches_the_model(tmp_path, setting, expected):
+    from dasmr.training.train import build_model, make_env
+
+    config = apply_overrides(smoke(), [f'algo.target_entropy="{setting}"'])
+    model = build_model(config, make_env(config.env), tmp_path)
+    assert model.target_entropy == pytest.approx(expected)  # "auto": minus the 2 action dimensions

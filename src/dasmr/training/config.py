@@ -80,6 +80,10 @@ class AlgoConfig:
     redraws the noise at the start of every collection phase."""
     ent_coef: str = "auto"
     """Entropy coefficient, "auto" to learn it, or a number as text ("0.1")."""
+    target_entropy: str = "auto"
+    """Entropy the learned coefficient steers the stochastic actor to [nats]: "auto" is SBX's
+    -(action dimensions) = -2, or a number as text ("-6"); lower means less exploration noise, so
+    the behaviour the critics learn from is closer to the deterministic actor that is evaluated."""
     seed: int = 9527
     """Seed of the algorithm and of the env's goal sequence (the paper's training seed)."""
 
@@ -162,6 +166,13 @@ def validate(config: RunConfig) -> None:
             float(a.ent_coef)
         except ValueError:
             raise ValueError(f"algo.ent_coef must be 'auto' or a number, got {a.ent_coef!r}") from None
+    if a.target_entropy != "auto":
+        try:
+            float(a.target_entropy)
+        except ValueError:
+            raise ValueError(
+                f"algo.target_entropy must be 'auto' or a number, got {a.target_entropy!r}"
+            ) from None
     episode = config.env.max_episode_steps
     if config.her.enabled and a.learning_starts <= episode:
         raise ValueError(

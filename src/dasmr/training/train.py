@@ -56,6 +56,7 @@ def build_model(config: RunConfig, env: Monitor, tensorboard_dir: Path) -> OffPo
         "gradient_steps": a.gradient_steps,
         "policy_delay": a.policy_delay,
         "ent_coef": a.ent_coef if a.ent_coef.startswith("auto") else float(a.ent_coef),
+        "target_entropy": a.target_entropy if a.target_entropy == "auto" else float(a.target_entropy),
         # SBX's "gSDE" for SAC/CrossQ reuses one noise key until reset_noise: held Gaussian noise.
         "use_sde": a.exploration_hold_steps > 1,
         "sde_sample_freq": a.exploration_hold_steps if a.exploration_hold_steps > 1 else -1,
