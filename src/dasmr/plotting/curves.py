@@ -67,7 +67,7 @@ def plot_curves(
     groups: dict[str, list[Path]] = defaultdict(list)
     for run in run_dirs:
         groups[_group_key(Path(run))].append(Path(run))
-    fig, (ax_sr, ax_r) = plt.subplots(1, 2, figsize=(10, 3.6))
+    fig, (ax_sr, ax_r) = plt.subplots(1, 2, figsize=(10, 3.6), layout="constrained")
     for i, runs in enumerate(groups.values()):
         label = labels[i] if labels and i < len(labels) else runs[0].name
         data = [read_progress(r) for r in runs]
