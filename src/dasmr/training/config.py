@@ -161,18 +161,8 @@ def validate(config: RunConfig) -> None:
         )
     if a.batch_size > a.buffer_size:
         raise ValueError(f"algo.batch_size ({a.batch_size}) exceeds algo.buffer_size ({a.buffer_size})")
-    if a.ent_coef != "auto" and not a.ent_coef.startswith("auto_"):
-        try:
-            float(a.ent_coef)
-        except ValueError:
-            raise ValueError(f"algo.ent_coef must be 'auto' or a number, got {a.ent_coef!r}") from None
-    if a.target_entropy != "auto":
-        try:
-            float(a.target_entropy)
-        except ValueError:
-            raise ValueError(
-                f"algo.target_entropy must be 'auto' or a number, got {a.target_entropy!r}"
-            ) from None
+    _require_auto_or_number("algo.ent_coef", a.ent_coef, initial_value_allowed=True)
+    _require_auto_or_number("algo.target_entropy", a.target_entropy, initial_value_allowed=False)
     episode = config.env.max_episode_steps
     if config.her.enabled and a.learning_starts <= episode:
         raise ValueError(
@@ -190,6 +180,21 @@ def validate(config: RunConfig) -> None:
     ):
         if not units or any(isinstance(u, bool) or not isinstance(u, int) or u <= 0 for u in units):
             raise ValueError(f"{name} must be a non-empty list of positive integers, got {units!r}")
+
+
+def _require_auto_or_number(name: str, value: str, *, initial_value_allowed: bool) -> None:
+    """``value`` is "auto", a number as text, or (SB3's ent_coef only) "auto_<initial value>"."""
+    if value == "auto" or (initial_value_allowed and value.startswith("auto_")):
+        return
+    try:
+        float(value)
+    except ValueError:
+        raise ValueError(f"{name} must be 'auto' or a number, got {value!r}") from None
+
+
+def auto_or_number(value: str) -> str | float:
+    """A validated "auto..." setting as SBX takes it: the text itself, or the number it holds."""
+    return value if value.startswith("auto") else float(value)
 
 
 # -- overrides --------------------------------------------------------------------------------

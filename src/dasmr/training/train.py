@@ -17,7 +17,7 @@ from dasmr.envs.config import EnvConfig
 from dasmr.envs.dasmr_env import DASMRGoalEnv
 from dasmr.training.callbacks import Checkpointer, EpisodeLogger, ProgressBar, StopOnSignal
 from dasmr.training.checkpoint import latest_checkpoint
-from dasmr.training.config import RunConfig
+from dasmr.training.config import RunConfig, auto_or_number
 from dasmr.training.her_buffer import SafetyHerReplayBuffer
 from dasmr.training.monitor import CSV_NAME, EpisodeLog
 from dasmr.training.rundir import FINAL_MODEL, TENSORBOARD, create_run_dir, extend_run, load_run_config
@@ -46,6 +46,7 @@ def make_env(config: EnvConfig) -> Monitor:
 def build_model(config: RunConfig, env: Monitor, tensorboard_dir: Path) -> OffPolicyAlgorithm:
     """A fresh SBX model with the config's algorithm, networks and replay buffer."""
     a = config.algo
+    held = a.exploration_hold_steps > 1
     kwargs: dict[str, Any] = {
         "learning_rate": a.learning_rate,
         "buffer_size": a.buffer_size,
@@ -55,12 +56,12 @@ def build_model(config: RunConfig, env: Monitor, tensorboard_dir: Path) -> OffPo
         "train_freq": a.train_freq,
         "gradient_steps": a.gradient_steps,
         "policy_delay": a.policy_delay,
-        "ent_coef": a.ent_coef if a.ent_coef.startswith("auto") else float(a.ent_coef),
-        "target_entropy": a.target_entropy if a.target_entropy == "auto" else float(a.target_entropy),
+        "ent_coef": auto_or_number(a.ent_coef),
+        "target_entropy": auto_or_number(a.target_entropy),
         # SBX's "gSDE" for SAC/CrossQ reuses one noise key until reset_noise: held Gaussian noise.
-        "use_sde": a.exploration_hold_steps > 1,
-        "sde_sample_freq": a.exploration_hold_steps if a.exploration_hold_steps > 1 else -1,
-        "use_sde_at_warmup": a.exploration_hold_steps > 1,
+        "use_sde": held,
+        "sde_sample_freq": a.exploration_hold_steps if held else -1,
+        "use_sde_at_warmup": held,
         "policy_kwargs": {
             "net_arch": {"pi": list(config.networks.actor_units), "qf": list(config.networks.critic_units)},
         },
