@@ -7,6 +7,7 @@ import pytest
 from PIL import Image
 
 from dasmr.cli import main
+from dasmr.evaluation.episode import EpisodeRecord
 
 
 def nonblank(path) -> bool:
@@ -50,6 +51,17 @@ def test_evaluation_is_reproducible(evaluated, smoke_run, tmp_path):
     assert first == second
 
 
+def test_stochastic_evaluation_samples_actions_beside_the_deterministic_one(evaluated, smoke_run, tmp_path):
+    args = ["evaluate", str(smoke_run), "--episodes", "2", "--goals", "seen", "--out", str(tmp_path)]
+    assert main([*args, "--stochastic"]) == 0
+    folder = tmp_path / f"{smoke_run.name}-stochastic" / "seen"
+    assert json.loads((folder / "metrics.json").read_text())["deterministic"] is False
+    assert json.loads((evaluated / smoke_run.name / "seen" / "metrics.json").read_text())["deterministic"]
+    sampled = EpisodeRecord.load(folder / "episodes" / "episode_000.npz")
+    mode = EpisodeRecord.load(evaluated / smoke_run.name / "seen" / "episodes" / "episode_000.npz")
+    assert sampled.action[0].tolist() != pytest.approx(mode.action[0].tolist(), abs=1e-4)
+
+
 def test_an_exported_policy_evaluates_like_its_run(evaluated, smoke_run, tmp_path):
     export = tmp_path / "smoke_policy.npz"
     assert main(["export", str(smoke_run), "--out", str(export)]) == 0
@@ -77,6 +89,7 @@ def test_an_exported_policy_evaluates_like_its_run(evaluated, smoke_run, tmp_pat
         ["icr", "--v", "0.4", "--omega", "-0.5"],
         ["curves", "{run}", "{run}"],
         ["curves", "{run}", "--x", "minutes"],
+        ["curves", "{run}", "{run}", "--labels", "smoke preset"],
     ],
 )
 def test_plot_commands_write_nonblank_figures(evaluated, smoke_run, tmp_path, args):
@@ -116,6 +129,8 @@ def test_render_writes_a_gif(smoke_run, tmp_path):
         (["evaluate", "--policy", "{missing}"], "no exported policy"),
         (["train", "--preset", "smoke", "--total-steps", "900"], "--total-steps extends"),
         (["render", "--goal", "0", "1"], "exactly one of RUN_DIR"),
+        (["evaluate", "{run}", "--pretrained", "--stochastic"], "deterministic only"),
+        (["plot", "curves", "{run}", "--labels", "a,b"], "2 labels for 1 configuration(s)"),
     ],
 )
 def test_bad_input_gets_a_clear_error(smoke_run, tmp_path, capsys, args, message):

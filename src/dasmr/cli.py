@@ -61,7 +61,12 @@ def _exported(args: argparse.Namespace) -> list[Candidate]:
 def _evaluate(args: argparse.Namespace) -> int:
     from dasmr.evaluation.campaign import candidate_from_run, evaluate_candidates, planner_candidate
 
-    candidates = [candidate_from_run(Path(r)) for r in args.runs] + _exported(args)
+    if args.stochastic and (args.pretrained or args.policy or args.planner):
+        raise ValueError(
+            "--stochastic samples the actions of a run's SBX model; exports and the planner are "
+            "deterministic only: evaluate them in a separate call without --stochastic"
+        )
+    candidates = [candidate_from_run(Path(r), args.stochastic) for r in args.runs] + _exported(args)
     if args.planner:
         candidates.append(planner_candidate())
     if not candidates:
@@ -95,7 +100,9 @@ def _plot(args: argparse.Namespace) -> int:
     elif args.kind == "curves":
         from dasmr.plotting.curves import plot_curves
 
-        out = plot_curves([Path(p) for p in args.paths], Path(args.out or "curves.png"), x_axis=args.x)
+        labels = args.labels.split(",") if args.labels else None
+        runs = [Path(p) for p in args.paths]
+        out = plot_curves(runs, Path(args.out or "curves.png"), labels, x_axis=args.x)
     else:
         from dasmr.evaluation.evaluate import load_goal_set
 
@@ -239,6 +246,12 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="add spl_feasible: SPL against the planner's shortest feasible path (cached)",
     )
+    e.add_argument(
+        "--stochastic",
+        action="store_true",
+        help="sample each RUN_DIR's actions (the exploring actor) instead of taking their mode; "
+        "results go to <run>-stochastic",
+    )
     e.set_defaults(func=_evaluate)
 
     p = sub.add_parser("plot", help="figures from saved results (never runs the simulator)")
@@ -252,6 +265,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--overlay", action="store_true", help="trajectories: all paths in one panel")
     p.add_argument(
         "--x", choices=["steps", "minutes"], default="steps", help="curves: x axis, env steps or wall-clock"
+    )
+    p.add_argument(
+        "--labels", help="curves: legend labels, one per configuration, comma-separated (default: run names)"
     )
     p.add_argument("--out", help="output file (.png, .svg or .pdf)")
     p.set_defaults(func=_plot)

@@ -10,6 +10,7 @@ from dasmr.evaluation.metrics import (
     direction_reversals,
     path_length,
     spl,
+    stalled,
     succeeded,
     success_step,
     summarize,
@@ -17,7 +18,7 @@ from dasmr.evaluation.metrics import (
 )
 
 
-def episode(xs, ys, goal=(1.0, 0.0), collision_at=None, oob_at=None, speed=None, clearance=None):
+def episode(xs, ys, goal=(1.0, 0.0), collision_at=None, oob_at=None, speed=None, clearance=None, action=None):
     xs, ys = np.asarray(xs, float), np.asarray(ys, float)
     n = len(xs) - 1
     distance = np.hypot(xs - goal[0], ys - goal[1])
@@ -39,7 +40,7 @@ def episode(xs, ys, goal=(1.0, 0.0), collision_at=None, oob_at=None, speed=None,
         steering=np.zeros((n + 1, 4)),
         clearance=np.full(n + 1, 0.3) if clearance is None else np.asarray(clearance, float),
         distance=distance,
-        action=np.zeros((n, 2)),
+        action=np.zeros((n, 2)) if action is None else np.asarray(action, float),
         command_v=np.zeros(n),
         command_omega=np.zeros(n),
         reward=np.zeros(n),
@@ -95,6 +96,27 @@ def test_wilson_interval_known_values():
 def test_direction_reversals_ignore_standstill():
     e = episode([0, 0, 0, 0, 0, 0, 0], [0] * 7, speed=[0.0, 0.3, 0.01, -0.2, -0.3, 0.0, 0.4])
     assert direction_reversals(e) == 2
+
+
+def dithering(n_steps, window, flip_everywhere=True):
+    """A failed episode standing still whose speed action alternates over the last ``window``."""
+    v = np.full(n_steps, 0.3)
+    signs = np.where(np.arange(window) % 2 == 0, 0.02, -0.02)
+    if not flip_everywhere:
+        signs[window // 2] = signs[window // 2 - 1]  # one step without a sign change
+    v[-window:] = signs
+    return episode([0.0] * (n_steps + 1), [0.0] * (n_steps + 1), action=np.column_stack([v, v]))
+
+
+def test_stall_is_a_failure_flipping_speed_sign_every_step_of_the_window():
+    assert stalled(dithering(300, 200), window_steps=200)
+    assert not stalled(dithering(300, 200, flip_everywhere=False), window_steps=200)
+    assert not stalled(dithering(300, 100), window_steps=200)  # dithered only the last 100 steps
+    assert not stalled(dithering(150, 150), window_steps=200)  # shorter than the window
+    assert not stalled(STRAIGHT, window_steps=2)  # a success never stalls
+    with pytest.raises(ValueError, match="at least 2"):
+        stalled(STRAIGHT, window_steps=1)
+    assert summarize([dithering(300, 200), STRAIGHT])["stall_rate"] == 50.0
 
 
 def test_summary_keys_and_values():

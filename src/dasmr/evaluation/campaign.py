@@ -29,20 +29,24 @@ GOAL_SETS = ("seen", "unseen", "both", "none")
 
 @dataclass(frozen=True)
 class Candidate:
-    """Something to evaluate: a label, a policy, the task it was trained for, its training seed."""
+    """Something to evaluate: a label, a policy, the task it was trained for, its training seed,
+    and whether its actions are the policy's mode (True) or samples of it (False)."""
 
     label: str
     policy: Policy
     env_config: EnvConfig
     training_seed: int
+    deterministic: bool = True
 
 
-def candidate_from_run(run_dir: Path) -> Candidate:
+def candidate_from_run(run_dir: Path, stochastic: bool = False) -> Candidate:
     """A run directory's model (final, else newest checkpoint) with its env config and seed.
 
     The model's deterministic actor is exported to a numpy MLP for the rollouts: its actions equal
     ``model.predict(obs, deterministic=True)`` to about 1e-6 (tests/deploy) at a fraction of the
-    per-step cost of a JAX call.
+    per-step cost of a JAX call. ``stochastic=True`` keeps the SBX model instead and samples its
+    actions (the exploring actor the critics were trained on), labelled ``<run>-stochastic`` so
+    its results sit beside the deterministic ones rather than replacing them.
     """
     run_dir = Path(run_dir)
     config = load_run_config(run_dir)
@@ -52,6 +56,8 @@ def candidate_from_run(run_dir: Path) -> Candidate:
         check_spaces(model, env, run_dir.name)
     finally:
         env.close()
+    if stochastic:
+        return Candidate(f"{run_dir.name}-stochastic", model, config.env, config.algo.seed, False)
     policy = export_policy(model, {"source": str(run_dir)})
     return Candidate(run_dir.name, policy, config.env, config.algo.seed)
 
@@ -131,6 +137,7 @@ def evaluate_candidates(
                     candidate.label,
                     name,
                     reference_lengths(candidate.env_config, goals) if reference_lengths else None,
+                    candidate.deterministic,
                 )
             )
     table = table_markdown(results)

@@ -67,15 +67,21 @@ def evaluate_goal_set(
     label: str,
     goal_set: str,
     reference_lengths: Sequence[float] | None = None,
+    deterministic: bool = True,
 ) -> GoalSetResult:
     """Roll out ``policy`` to every goal; write each episode and ``metrics.json`` to ``folder``."""
     env = DASMRGoalEnv(env_config)
     try:
-        episodes = run_episodes(env, policy, goals)
+        episodes = run_episodes(env, policy, goals, deterministic)
     finally:
         env.close()
     save_episodes(episodes, folder / EPISODES)
-    metrics = {"label": label, "goal_set": goal_set, **summarize(episodes, reference_lengths)}
+    metrics = {
+        "label": label,
+        "goal_set": goal_set,
+        "deterministic": deterministic,
+        **summarize(episodes, reference_lengths),
+    }
     folder.mkdir(parents=True, exist_ok=True)
     write_json(folder / ENV_CONFIG, env_config)
     (folder / METRICS).write_text(json.dumps(metrics, indent=2))

@@ -18,6 +18,10 @@ from dasmr.evaluation.episode import EpisodeRecord
 REVERSAL_DEADBAND_M_S = 0.02
 """Speeds within this of zero count as standing still when counting direction reversals."""
 
+STALL_WINDOW_STEPS = 200
+"""A failure is a stall when the speed action changed sign at every one of this many last steps
+(5 s at 40 Hz): the actor dithers on the spot instead of driving on."""
+
 
 def success_step(e: EpisodeRecord) -> int | None:
     """The first step at which the episode succeeded, or None if it never did."""
@@ -83,6 +87,17 @@ def direction_reversals(e: EpisodeRecord) -> int:
     return int(np.count_nonzero(np.diff(np.sign(moving)) != 0))
 
 
+def stalled(e: EpisodeRecord, window_steps: int = STALL_WINDOW_STEPS) -> bool:
+    """Whether a failed episode ends dithering: its speed action (v) changed sign at each of its
+    last ``window_steps`` steps. Successes and episodes shorter than the window never stall."""
+    if window_steps < 2:
+        raise ValueError(f"the stall window needs at least 2 steps, got {window_steps}")
+    if succeeded(e) or e.steps < window_steps:
+        return False
+    v = e.action[-window_steps:, 0]
+    return bool(np.all(v[1:] * v[:-1] < 0))
+
+
 def summarize(
     episodes: Sequence[EpisodeRecord], reference_lengths: Sequence[float] | None = None
 ) -> dict[str, object]:
@@ -109,6 +124,7 @@ def summarize(
         "time_to_goal_s": float(np.mean(times)) if times else math.nan,
         "mean_path_length_m": float(np.mean([path_length(e) for e in episodes])),
         "direction_reversals": float(np.mean([direction_reversals(e) for e in episodes])),
+        "stall_rate": 100.0 * float(np.mean([stalled(e) for e in episodes])),
         "goals": [[float(e.goal[0]), float(e.goal[1])] for e in episodes],
     }
     if reference_lengths is not None:

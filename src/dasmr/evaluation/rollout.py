@@ -30,15 +30,18 @@ class EpisodeAware(Protocol):
     def reset(self, env: DASMRGoalEnv) -> None: ...
 
 
-def rollout(env: DASMRGoalEnv, policy: Policy, goal: Sequence[float]) -> EpisodeRecord:
-    """Drive one episode to ``goal`` with deterministic actions and record it."""
+def rollout(
+    env: DASMRGoalEnv, policy: Policy, goal: Sequence[float], deterministic: bool = True
+) -> EpisodeRecord:
+    """Drive one episode to ``goal`` and record it; ``deterministic=False`` samples the actions
+    of a stochastic policy (SAC's exploring actor) instead of taking its mode."""
     obs, info = env.reset(options={"goal": (float(goal[0]), float(goal[1]))})
     if isinstance(policy, EpisodeAware):
         policy.reset(env)
     states = [_state_row(obs, info)]
     steps = []
     while True:
-        action, _ = policy.predict(obs, deterministic=True)
+        action, _ = policy.predict(obs, deterministic=deterministic)
         action = np.asarray(action, dtype=np.float32).reshape(2)
         obs, reward, terminated, truncated, info = env.step(action)
         states.append(_state_row(obs, info))
@@ -84,6 +87,8 @@ def _state_row(obs: dict[str, np.ndarray], info: dict[str, Any]) -> tuple:
     return (o[0], o[1], o[4], speed, info["steering"], info["obstacle_distance"], info["distance"])
 
 
-def run_episodes(env: DASMRGoalEnv, policy: Policy, goals: Sequence[Sequence[float]]) -> list[EpisodeRecord]:
+def run_episodes(
+    env: DASMRGoalEnv, policy: Policy, goals: Sequence[Sequence[float]], deterministic: bool = True
+) -> list[EpisodeRecord]:
     """One recorded episode per goal, in order."""
-    return [rollout(env, policy, goal) for goal in goals]
+    return [rollout(env, policy, goal, deterministic) for goal in goals]

@@ -67,9 +67,14 @@ def plot_curves(
     groups: dict[str, list[Path]] = defaultdict(list)
     for run in run_dirs:
         groups[_group_key(Path(run))].append(Path(run))
+    if labels is not None and len(labels) != len(groups):
+        raise ValueError(
+            f"got {len(labels)} labels for {len(groups)} configuration(s): give one label per "
+            "configuration, in order of first appearance (runs differing only by seed share one)"
+        )
     fig, (ax_sr, ax_r) = plt.subplots(1, 2, figsize=(10, 3.6), layout="constrained")
     for i, runs in enumerate(groups.values()):
-        label = labels[i] if labels and i < len(labels) else runs[0].name
+        label = labels[i] if labels is not None else runs[0].name
         data = [read_progress(r) for r in runs]
         for ax, key, scale in ((ax_sr, "success_rate", 100.0), (ax_r, "mean_reward", 1.0)):
             if len(data) == 1:

@@ -1,0 +1,68 @@
+"""How far random exploration takes the robot, with the noise redrawn every step or held longer.
+
+Why: the wheel and steering set-points are rate-limited (2 pi rad/s^2, pi/6 rad/s), so white
+noise at 40 Hz integrates away and the robot barely moves; holding each noise draw for N steps
+(``algo.exploration_hold_steps``) lets it drive off. For each N, runs episodes of squashed
+Gaussian actions tanh(z), z ~ N(0, 1) redrawn every N steps, on the paper's scene, and prints the
+median over episodes of the farthest the centre got from its start [m].
+
+    python benchmarks/exploration_reach.py [--holds 1,8,32] [--episodes 5] [--seed 0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+
+import numpy as np
+
+from dasmr.envs.dasmr_env import DASMRGoalEnv
+
+FAR_GOAL = (-2.0, 2.0)
+"""A goal in the far corner of the goal region, so that random driving hardly ever ends the
+episode by reaching it."""
+
+
+def farthest_reach_m(env: DASMRGoalEnv, hold_steps: int, rng: np.random.Generator) -> float:
+    """One episode of held squashed-Gaussian actions; the farthest distance from the start [m]."""
+    obs, _ = env.reset(options={"goal": FAR_GOAL})
+    start = obs["achieved_goal"].astype(np.float64)
+    farthest = 0.0
+    for t in range(env.config.max_episode_steps):
+        if t % hold_steps == 0:
+            action = np.tanh(rng.standard_normal(2)).astype(np.float32)
+        obs, _, terminated, truncated, _ = env.step(action)
+        farthest = max(farthest, float(np.linalg.norm(obs["achieved_goal"] - start)))
+        if terminated or truncated:
+            break
+    return farthest
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--holds", default="1,8,32", help="noise hold lengths N [steps], comma-separated")
+    parser.add_argument("--episodes", type=int, default=5)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    holds = [int(h) for h in args.holds.split(",")]
+    if any(h < 1 for h in holds) or args.episodes < 1:
+        parser.error("hold lengths and --episodes must be positive integers")
+    env = DASMRGoalEnv()
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores")
+    print(f"{args.episodes} episodes of at most {env.config.max_episode_steps} steps per hold length")
+    try:
+        for hold in holds:
+            rng = np.random.default_rng(args.seed)
+            reach = [farthest_reach_m(env, hold, rng) for _ in range(args.episodes)]
+            print(
+                f"noise held {hold:3d} steps: farthest from start median {statistics.median(reach):.2f} m "
+                f"(min {min(reach):.2f}, max {max(reach):.2f})"
+            )
+    finally:
+        env.close()
+
+
+if __name__ == "__main__":
+    main()
