@@ -1,5 +1,8 @@
 """HER relabelling on the real env keeps the safety penalties when copy_info_dict is on."""
 
+import copy
+import pickle
+
 import numpy as np
 import pytest
 from stable_baselines3.common.monitor import Monitor
@@ -60,6 +63,9 @@ def test_relabelled_transitions_keep_collision_and_out_of_bounds_penalties():
     env = buffer.env.envs[0].unwrapped
     stored = buffer.infos[indices, 0]
     assert all(set(i) == {"collision", "out_of_bounds"} for i in stored)  # the lean copy
+    # SB3 deep-copies the sampled infos per batch; the flags are shared instead, and pickle intact.
+    assert all(a is b for a, b in zip(copy.deepcopy(stored), stored, strict=True))
+    assert [pickle.loads(pickle.dumps(i)) for i in stored[:50]] == list(stored[:50])
     for k, (reward, info) in enumerate(zip(rewards, stored, strict=True)):
         if info["out_of_bounds"]:
             assert reward == -100.0

@@ -6,8 +6,9 @@ Two changes to SB3's buffer, both leaving its sampling untouched:
   sampled ones on every batch, so that ``compute_reward`` sees the collision and out-of-bounds
   flags of relabelled transitions. The env's infos hold about twenty entries (and, at episode
   ends, the terminal observation), which makes that copy a large share of an update on a CPU.
-  This buffer stores a two-entry dict instead: the relabelled rewards are exactly the same, the
-  copy and the pickled checkpoint much smaller.
+  This buffer stores a two-entry :class:`RewardFlags` instead, which the copy hands back as is
+  (the env's ``compute_reward`` only reads infos): the relabelled rewards are exactly the same,
+  the copy nearly free and the pickled checkpoint much smaller.
 * The paper's 16-number state holds the goal X_d itself (entries 2-3), besides the goal env's
   ``desired_goal``. SB3 relabels only ``desired_goal``, so a relabelled transition would show the
   networks two different goals. With ``goal_in_observation`` set, the state's goal entries are
@@ -31,6 +32,15 @@ from dasmr.envs.success import goal_reached
 
 REWARD_INFO_KEYS = ("collision", "out_of_bounds")
 """The info entries :func:`dasmr.envs.reward.compute_reward` reads."""
+
+
+class RewardFlags(dict):
+    """The reward's info entries of one stored transition. Never changed after it is stored, so
+    SB3's per-batch ``copy.deepcopy`` of the sampled infos may share it instead of copying it
+    (the deep copy of ~2,000 small dicts per 8-update block was ~15 % of a ``fast`` step)."""
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> RewardFlags:
+        return self
 
 
 class SafetyHerReplayBuffer(HerReplayBuffer):
@@ -66,7 +76,8 @@ class SafetyHerReplayBuffer(HerReplayBuffer):
         super().add(obs, next_obs, action, reward, done, infos)
         if self.copy_info_dict:
             self.infos[position] = [
-                {key: info[key] for key in REWARD_INFO_KEYS if key in info} for info in infos
+                RewardFlags((key, bool(info[key])) for key in REWARD_INFO_KEYS if key in info)
+                for info in infos
             ]
 
     def _get_virtual_samples(

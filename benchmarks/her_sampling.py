@@ -1,0 +1,68 @@
+"""HER batch sampling with the buffer's shared reward flags against SB3's deep-copied info dicts.
+
+Fills the `fast` preset's replay buffer (CrossQ + SafetyHerReplayBuffer) with random-action
+episodes, then times, interleaved in rounds in one process, ``buffer.sample(n)`` for one update
+block of the preset (batch x gradient_steps transitions) with the stored infos as
+``RewardFlags`` (shared by SB3's per-batch deep copy) and as plain dicts (copied, as in SB3),
+and prints the medians and their ratio. Both give identical rewards (tests/training/test_her.py).
+
+    python benchmarks/her_sampling.py [--steps 5000] [--rounds 15]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from dasmr.training.her_buffer import SafetyHerReplayBuffer
+from dasmr.training.presets import fast
+from dasmr.training.train import build_model, make_env
+
+
+def sample_ms(buffer: SafetyHerReplayBuffer, n: int) -> float:
+    start = time.perf_counter()
+    buffer.sample(n)
+    return 1e3 * (time.perf_counter() - start)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=5000, help="random-action steps in the buffer")
+    parser.add_argument("--rounds", type=int, default=15)
+    args = parser.parse_args()
+    config = fast()
+    n = config.algo.batch_size * config.algo.gradient_steps
+    env = make_env(config.env)
+    with tempfile.TemporaryDirectory() as tmp:
+        model = build_model(config, env, Path(tmp))
+        model.learning_starts = args.steps + 1  # collect only: no updates, random actions
+        model.learn(total_timesteps=args.steps, progress_bar=False)
+    buffer = model.replay_buffer
+    assert isinstance(buffer, SafetyHerReplayBuffer)
+    stored = buffer.infos[: buffer.size()].copy()
+    plain = np.empty_like(stored)
+    plain[...] = [[dict(i) for i in row] for row in stored]
+    shared, copied = [], []
+    for _ in range(args.rounds):
+        buffer.infos[: buffer.size()] = stored
+        shared.append(sample_ms(buffer, n))
+        buffer.infos[: buffer.size()] = plain
+        copied.append(sample_ms(buffer, n))
+    env.close()
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores")
+    print(f"buffer: {buffer.size()} transitions; one sample = {n} transitions (an 8-update block)")
+    print(f"shared RewardFlags: median {statistics.median(shared):.1f} ms")
+    print(f"deep-copied dicts:  median {statistics.median(copied):.1f} ms")
+    ratios = [c / s for c, s in zip(copied, shared, strict=True)]
+    print(f"copied / shared: median {statistics.median(ratios):.2f}x")
+
+
+if __name__ == "__main__":
+    main()
