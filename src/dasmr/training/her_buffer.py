@@ -1,6 +1,6 @@
 """A HerReplayBuffer for the DASMR env: lean infos, and the goal relabelled inside the state too.
 
-Two changes to SB3's buffer, both leaving its sampling untouched:
+Three changes to SB3's buffer, all leaving its sampling untouched:
 
 * Lean infos. ``HerReplayBuffer(copy_info_dict=True)`` stores every info dict and deep-copies the
   sampled ones on every batch, so that ``compute_reward`` sees the collision and out-of-bounds
@@ -34,7 +34,7 @@ REWARD_INFO_KEYS = ("collision", "out_of_bounds")
 """The info entries :func:`dasmr.envs.reward.compute_reward` reads."""
 
 
-class RewardFlags(dict):
+class RewardFlags(dict[str, bool]):
     """The reward's info entries of one stored transition. Never changed after it is stored, so
     SB3's per-batch ``copy.deepcopy`` of the sampled infos may share it instead of copying it
     (the deep copy of ~2,000 small dicts per 8-update block was ~15 % of a ``fast`` step)."""
