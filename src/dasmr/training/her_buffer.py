@@ -37,7 +37,8 @@ REWARD_INFO_KEYS = ("collision", "out_of_bounds")
 class RewardFlags(dict[str, bool]):
     """The reward's info entries of one stored transition. Never changed after it is stored, so
     SB3's per-batch ``copy.deepcopy`` of the sampled infos may share it instead of copying it
-    (the deep copy of ~2,000 small dicts per 8-update block was ~15 % of a ``fast`` step)."""
+    (copying the ~2,000 small dicts of an 8-update block cost ~0.7 ms per ``fast`` step, ~6 %;
+    ``benchmarks/her_sampling.py``)."""
 
     def __deepcopy__(self, memo: dict[int, Any]) -> RewardFlags:
         return self
