@@ -163,6 +163,19 @@ def test_model_not_matching_env_spaces(tmp_path, smoke_run, capsys):
     env.close()
 
 
+def test_best_validated_model_is_evaluated_and_exported(smoke_run, tmp_path):
+    best_steps = json.loads((smoke_run / "best.json").read_text())["steps"]
+    args = ["evaluate", str(smoke_run), "--best", "--episodes", "2", "--goals", "seen"]
+    args += ["--out", str(tmp_path)]
+    assert main(args) == 0
+    assert (tmp_path / f"{smoke_run.name}-best" / "seen" / "metrics.json").is_file()
+    out = tmp_path / "best.npz"
+    assert main(["export", str(smoke_run), "--best", "--out", str(out)]) == 0
+    from dasmr.deploy.numpy_policy import NumpyPolicy
+
+    assert NumpyPolicy.load(out).metadata["steps"] == best_steps
+
+
 def test_reproduce_writes_a_report_and_resumes(tmp_path):
     out = tmp_path / "report"
     args = ["reproduce", "--preset", "smoke", "--episodes", "2", "--out", str(out), "--no-progress"]
@@ -174,6 +187,7 @@ def test_reproduce_writes_a_report_and_resumes(tmp_path):
         "run/model.zip",
         "eval/run/seen/metrics.json",
         "eval/run/unseen/metrics.json",
+        "eval/run-best/unseen/metrics.json",  # the best validated model is reported beside it
     ):
         assert (out / name).is_file(), name
     assert nonblank(out / "trajectories.png") and nonblank(out / "curves.png")

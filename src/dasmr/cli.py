@@ -66,7 +66,8 @@ def _evaluate(args: argparse.Namespace) -> int:
             "--stochastic samples the actions of a run's SBX model; exports and the planner are "
             "deterministic only: evaluate them in a separate call without --stochastic"
         )
-    candidates = [candidate_from_run(Path(r), args.stochastic) for r in args.runs] + _exported(args)
+    candidates = [candidate_from_run(Path(r), args.stochastic, args.best) for r in args.runs]
+    candidates += _exported(args)
     if args.planner:
         candidates.append(planner_candidate())
     if not candidates:
@@ -138,7 +139,7 @@ def _render(args: argparse.Namespace) -> int:
     from dasmr.evaluation.campaign import candidate_from_run
     from dasmr.evaluation.video import render_episode
 
-    candidates = ([candidate_from_run(Path(args.run))] if args.run else []) + _exported(args)
+    candidates = ([candidate_from_run(Path(args.run), best=args.best)] if args.run else []) + _exported(args)
     if len(candidates) != 1:
         raise ValueError("render takes exactly one of RUN_DIR, --pretrained or --policy FILE")
     candidate = candidates[0]
@@ -150,7 +151,7 @@ def _render(args: argparse.Namespace) -> int:
 def _export(args: argparse.Namespace) -> int:
     from dasmr.deploy.export import export_run
 
-    out = export_run(Path(args.run), args.format, Path(args.out) if args.out else None)
+    out = export_run(Path(args.run), args.format, Path(args.out) if args.out else None, args.best)
     print(f"wrote {out}")
     return 0
 
@@ -192,6 +193,14 @@ def _policy_arguments(parser: argparse.ArgumentParser, verb: str) -> None:
         type=Path,
         metavar="FILE",
         help=f"{verb} an exported policy (dasmr export --format npz; repeatable)",
+    )
+
+
+def _best_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--best",
+        action="store_true",
+        help="use the run's best validated model (best_model.zip) instead of its final one",
     )
 
 
@@ -252,6 +261,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="sample each RUN_DIR's actions (the exploring actor) instead of taking their mode; "
         "results go to <run>-stochastic",
     )
+    _best_argument(e)
     e.set_defaults(func=_evaluate)
 
     p = sub.add_parser("plot", help="figures from saved results (never runs the simulator)")
@@ -277,12 +287,14 @@ def build_parser() -> argparse.ArgumentParser:
     _policy_arguments(r, "render")
     r.add_argument("--goal", type=float, nargs=2, required=True, metavar=("X", "Y"))
     r.add_argument("--out", default="episode.gif", help="episode.gif or episode.mp4")
+    _best_argument(r)
     r.set_defaults(func=_render)
 
     x = sub.add_parser("export", help="the deterministic policy alone, runnable without JAX/SBX")
     x.add_argument("run", metavar="RUN_DIR")
     x.add_argument("--format", choices=["npz", "onnx"], default="npz")
     x.add_argument("--out", help="output file (default: RUN_DIR/policy.npz or policy.onnx)")
+    _best_argument(x)
     x.set_defaults(func=_export)
 
     n = sub.add_parser("plan", help="plan a Reeds-Shepp path to a goal and drive it in the env")

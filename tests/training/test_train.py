@@ -19,6 +19,7 @@ from dasmr.training.loading import load_model, load_run_model
 from dasmr.training.presets import smoke
 from dasmr.training.rundir import load_run_config
 from dasmr.training.train import train
+from dasmr.training.validation_log import VALIDATION_CSV, read_validation_rows
 
 
 def observations(n: int, seed: int = 0) -> list[dict[str, np.ndarray]]:
@@ -107,6 +108,8 @@ def _check_continuity(run_dir: Path, total: int) -> None:
     with open(last.buffer_path, "rb") as handle:
         buffer = pickle.load(handle)
     assert buffer.size() == total  # every step stored once
+    validated = [r.steps for r in read_validation_rows(run_dir / VALIDATION_CSV)]
+    assert validated == sorted(set(validated)) and validated[-1] == total, validated
 
 
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])

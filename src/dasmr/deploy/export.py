@@ -70,8 +70,9 @@ def export_policy(model: OffPolicyAlgorithm, metadata: dict[str, object]) -> Num
     )
 
 
-def export_run(run_dir: Path, fmt: str, out: Path | None = None) -> Path:
-    """Export a run's model (final, else newest checkpoint) as ``policy.npz`` or ``policy.onnx``.
+def export_run(run_dir: Path, fmt: str, out: Path | None = None, best: bool = False) -> Path:
+    """Export a run's model (final, else newest checkpoint; ``best``: its best validated one) as
+    ``policy.npz`` or ``policy.onnx`` (``policy-best.*`` for the best one by default).
 
     The export carries the run's env config and network sizes as metadata, so it documents the
     robot and task it was trained for. An existing output file is not overwritten.
@@ -83,11 +84,11 @@ def export_run(run_dir: Path, fmt: str, out: Path | None = None) -> Path:
     if fmt not in ("npz", "onnx"):
         raise ValueError(f"--format must be npz or onnx, got {fmt!r}")
     run_dir = Path(run_dir)
-    out = Path(out) if out is not None else run_dir / f"policy.{fmt}"
+    out = Path(out) if out is not None else run_dir / f"policy{'-best' if best else ''}.{fmt}"
     if out.exists():
         raise FileExistsError(f"{out} already exists: choose another --out or remove it")
     config = load_run_config(run_dir)
-    model = load_run_model(run_dir)
+    model = load_run_model(run_dir, best)
     metadata = {
         "source": str(run_dir),
         "algorithm": config.algo.algorithm,

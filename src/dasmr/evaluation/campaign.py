@@ -39,8 +39,9 @@ class Candidate:
     deterministic: bool = True
 
 
-def candidate_from_run(run_dir: Path, stochastic: bool = False) -> Candidate:
-    """A run directory's model (final, else newest checkpoint) with its env config and seed.
+def candidate_from_run(run_dir: Path, stochastic: bool = False, best: bool = False) -> Candidate:
+    """A run directory's model (final, else newest checkpoint) with its env config and seed;
+    ``best``: the run's best validated model instead, labelled ``<run>-best``.
 
     The model's deterministic actor is exported to a numpy MLP for the rollouts: its actions equal
     ``model.predict(obs, deterministic=True)`` to about 1e-6 (tests/deploy) at a fraction of the
@@ -50,16 +51,17 @@ def candidate_from_run(run_dir: Path, stochastic: bool = False) -> Candidate:
     """
     run_dir = Path(run_dir)
     config = load_run_config(run_dir)
-    model = load_run_model(run_dir)
+    model = load_run_model(run_dir, best)
     env = DASMRGoalEnv(config.env)
     try:
         check_spaces(model, env, run_dir.name)
     finally:
         env.close()
+    label = f"{run_dir.name}-best" if best else run_dir.name
     if stochastic:
-        return Candidate(f"{run_dir.name}-stochastic", model, config.env, config.algo.seed, False)
+        return Candidate(f"{label}-stochastic", model, config.env, config.algo.seed, False)
     policy = export_policy(model, {"source": str(run_dir)})
-    return Candidate(run_dir.name, policy, config.env, config.algo.seed)
+    return Candidate(label, policy, config.env, config.algo.seed)
 
 
 def candidate_from_export(path: Path, label: str | None = None) -> Candidate:

@@ -1,9 +1,10 @@
 """``dasmr reproduce``: train a preset, evaluate it on seen and unseen goals, write a report.
 
-The report directory holds the run (``run/``), the evaluation (``eval/``, with Table II as
-``table.md``), the training curves (``curves.png``) and a trajectory figure of the first unseen
-episodes (``trajectories.png``). An interrupted reproduction continues with the same command:
-the run resumes from its newest checkpoint.
+The report directory holds the run (``run/``), the evaluation of its final model and of its best
+validated one (``eval/``, with Table II as ``table.md``), the training curves (``curves.png``) and
+a trajectory figure of the best model's first unseen episodes (``trajectories.png``). An
+interrupted reproduction continues with the same command: the run resumes from its newest
+checkpoint.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from dasmr.plotting.trajectories import plot_episodes
 from dasmr.training.config import RunConfig
 from dasmr.training.rundir import CONFIG, load_run_config
 from dasmr.training.train import train
+from dasmr.training.validation_log import BEST_MODEL
 
 
 @dataclass(frozen=True)
@@ -42,9 +44,12 @@ def reproduce(config: RunConfig, folder: Path, episodes: int = 100, progress: bo
     result = train(None if resume else config, run_dir, resume=resume, progress=progress)
     if not result.finished:
         return Report(folder, "", finished=False)
-    _, table = evaluate_candidates([candidate_from_run(run_dir)], folder / "eval", "both", episodes)
+    candidates = [candidate_from_run(run_dir)]
+    if (run_dir / BEST_MODEL).is_file():
+        candidates.append(candidate_from_run(run_dir, best=True))
+    _, table = evaluate_candidates(candidates, folder / "eval", "both", episodes)
     plot_curves([run_dir], folder / "curves.png")
-    unseen, env_config = load_goal_set(folder / "eval" / run_dir.name / "unseen")
+    unseen, env_config = load_goal_set(folder / "eval" / candidates[-1].label / "unseen")
     plot_episodes(unseen[:3], env_config, folder / "trajectories.png")
     (folder / "table.md").write_text(table)
     return Report(folder, table, finished=True)

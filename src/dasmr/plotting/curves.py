@@ -1,7 +1,8 @@
 """Training curves from run directories' progress CSVs: success rate and mean episode reward.
 
-Runs sharing a config apart from the seed, the run length and the logging are drawn as their mean
-with a min-max band, up to the shortest run's end.
+Runs sharing a config apart from the seed, the run length, the logging and the validation are drawn
+as their mean with a min-max band, up to the shortest run's end. Runs that validated during
+training add their validation success rates (the deterministic actor on held-out goals) as dots.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import numpy as np
 from dasmr.plotting.scene import save_figure
 from dasmr.training.monitor import CSV_NAME
 from dasmr.training.rundir import CONFIG
+from dasmr.training.validation_log import VALIDATION_CSV, read_validation_rows
 
 
 def read_progress(run_dir: Path) -> dict[str, np.ndarray]:
@@ -34,13 +36,14 @@ def read_progress(run_dir: Path) -> dict[str, np.ndarray]:
 
 
 def _group_key(run_dir: Path) -> str:
-    """Runs whose configs differ only by seed, total steps or logging share a key: up to the end
-    of the shorter one they are the same learning process."""
+    """Runs whose configs differ only by seed, total steps, logging or validation share a key: up
+    to the end of the shorter one they are the same learning process."""
     config_path = Path(run_dir) / CONFIG
     if not config_path.is_file():
         return Path(run_dir).name
     config = json.loads(config_path.read_text())
     config.pop("log", None)
+    config.pop("validation", None)
     for field in ("seed", "total_timesteps"):
         config.get("algo", {}).pop(field, None)
     return json.dumps(config, sort_keys=True)
@@ -84,7 +87,8 @@ def plot_curves(
             values = np.array([np.interp(grid, x_scale * d[column], scale * d[key]) for d in data])
             (line,) = ax.plot(grid, values.mean(axis=0), lw=1.2, label=f"{label} (n={len(data)})")
             ax.fill_between(grid, values.min(axis=0), values.max(axis=0), color=line.get_color(), alpha=0.2)
-    ax_sr.set_ylabel("success rate, last 100 episodes [%]")
+        _validation_dots(ax_sr, runs, x_axis, ax_sr.lines[-1].get_color())
+    ax_sr.set_ylabel("success rate [%]\n(lines: training, last 100 ep.; dots: validation)")
     ax_sr.set_ylim(0, 100)
     ax_r.set_ylabel("mean episode reward, last 100 episodes")
     for ax in (ax_sr, ax_r):
@@ -92,3 +96,12 @@ def plot_curves(
         ax.grid(alpha=0.3)
     ax_sr.legend(fontsize=7)
     return save_figure(fig, out)
+
+
+def _validation_dots(ax: plt.Axes, runs: Sequence[Path], x_axis: XAxis, color: str) -> None:
+    """Each run's validation success rates, where it has a validation.csv."""
+    for run in runs:
+        rows = read_validation_rows(Path(run) / VALIDATION_CSV)
+        if rows:
+            x = [r.steps if x_axis == "steps" else r.wall_time_s / 60 for r in rows]
+            ax.plot(x, [r.success_rate for r in rows], "o", ms=3, color=color, alpha=0.8)

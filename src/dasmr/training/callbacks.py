@@ -1,10 +1,13 @@
-"""SB3 callbacks of a training run: episode log, checkpoints, progress bar, clean stop on Ctrl-C."""
+"""SB3 callbacks of a training run: episode log, checkpoints, validation, progress bar, clean stop
+on Ctrl-C."""
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from types import FrameType
 from typing import Any
@@ -12,8 +15,16 @@ from typing import Any
 from stable_baselines3.common.callbacks import BaseCallback
 from tqdm import tqdm
 
+from dasmr.deploy.export import export_policy
+from dasmr.envs.config import EnvConfig
+from dasmr.envs.dasmr_env import DASMRGoalEnv
+from dasmr.evaluation.goalsets import unseen_goals
+from dasmr.evaluation.metrics import summarize
+from dasmr.evaluation.rollout import run_episodes
 from dasmr.training.checkpoint import save_checkpoint
+from dasmr.training.config import ValidationConfig
 from dasmr.training.monitor import Episode, EpisodeLog
+from dasmr.training.validation_log import BEST_MODEL, ValidationLog, ValidationRow
 
 
 class EpisodeLogger(BaseCallback):
@@ -98,13 +109,87 @@ class Checkpointer(BaseCallback):
         self.last_saved_step = self.model.num_timesteps
 
 
-class ProgressBar(BaseCallback):
-    """A tqdm bar with steps, steps/s, ETA and the current windowed success rate."""
+class Validator(BaseCallback):
+    """Validates the deterministic actor every ``config.every_steps`` steps, and on demand.
 
-    def __init__(self, total_steps: int, episodes: EpisodeLogger, disable: bool = False) -> None:
+    It exports the actor (the numpy MLP that ``dasmr evaluate`` rolls out too), drives it to the
+    validation goals through the evaluation's one rollout loop, logs the row and saves the model as
+    ``best_model.zip`` when the row is the best so far. It runs where a rollout starts, as the
+    checkpoints do, so a validated model is one whose step, buffer and gradient updates agree.
+    """
+
+    def __init__(
+        self,
+        run_dir: Path,
+        env_config: EnvConfig,
+        config: ValidationConfig,
+        clock: Callable[[], float],
+    ) -> None:
+        super().__init__()
+        self.run_dir = run_dir
+        self.every = config.every_steps
+        self.goals = unseen_goals(env_config, config.episodes, config.goal_seed)
+        self.env_config = env_config
+        self.clock = clock
+        """The run's wall-clock time so far [s] (a resumed run continues its own)."""
+        self.log = ValidationLog(run_dir)
+        self.last_step = -1
+
+    def _on_training_start(self) -> None:
+        self.last_step = self.model.num_timesteps
+
+    def _on_rollout_start(self) -> None:
+        if self.every and self.model.num_timesteps - self.last_step >= self.every:
+            self.validate()
+
+    def _on_step(self) -> bool:
+        return True
+
+    def validate(self) -> ValidationRow:
+        """Roll out the current deterministic actor to every validation goal; keep it if best."""
+        policy = export_policy(self.model, {"source": str(self.run_dir)})
+        env = DASMRGoalEnv(self.env_config)
+        try:
+            episodes = run_episodes(env, policy, self.goals)
+        finally:
+            env.close()
+        m = summarize(episodes)
+        row = ValidationRow(
+            steps=int(self.model.num_timesteps),
+            wall_time_s=round(self.clock(), 3),
+            success_rate=float(m["success_rate"]),
+            ae_mean=round(float(m["ae_mean"]), 4),
+            spl=round(float(m["spl"]), 4),
+            collision_rate=float(m["collision_rate"]),
+            stall_rate=float(m["stall_rate"]),
+        )
+        self.last_step = row.steps
+        if self.log.add(row):
+            tmp = self.run_dir / "best_model.tmp.zip"
+            self.model.save(tmp)
+            os.replace(tmp, self.run_dir / BEST_MODEL)
+            self.log.mark_best(row)
+        for key in ("success_rate", "ae_mean", "spl", "collision_rate"):
+            self.logger.record(f"validation/{key}", getattr(row, key))
+        self.logger.dump(row.steps)
+        return row
+
+
+class ProgressBar(BaseCallback):
+    """A tqdm bar with steps, steps/s, ETA, the windowed training success rate and the best
+    validation success rate so far."""
+
+    def __init__(
+        self,
+        total_steps: int,
+        episodes: EpisodeLogger,
+        validation: ValidationLog | None = None,
+        disable: bool = False,
+    ) -> None:
         super().__init__()
         self.total_steps = total_steps
         self.episodes = episodes
+        self.validation = validation
         self.disable = disable
         self.bar: tqdm | None = None
 
@@ -124,11 +209,11 @@ class ProgressBar(BaseCallback):
         self.bar.update(self.model.num_timesteps - self.bar.n)
         if self.num_timesteps % 200 == 0:
             stats = self.episodes.log.stats()
-            self.bar.set_postfix(
-                SR=f"{100 * stats['success_rate']:.0f}%",
-                ep=self.episodes.log.episodes,
-                refresh=False,
-            )
+            postfix = {"SR": f"{100 * stats['success_rate']:.0f}%", "ep": self.episodes.log.episodes}
+            best = self.validation.best if self.validation is not None else None
+            if best is not None:
+                postfix["best_val_SR"] = f"{best.success_rate:.0f}%@{best.steps}"
+            self.bar.set_postfix(postfix, refresh=False)
         return True
 
     def _on_training_end(self) -> None:

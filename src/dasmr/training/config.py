@@ -13,6 +13,7 @@ from typing import Literal
 
 from dasmr.configio import from_dict, to_dict
 from dasmr.envs.config import EnvConfig
+from dasmr.evaluation.goalsets import UNSEEN_SEED
 
 Algorithm = Literal["crossq", "sac"]
 GoalStrategy = Literal["future", "final", "episode"]
@@ -102,6 +103,29 @@ class LogConfig:
     """Newest checkpoints kept on disk (older ones are deleted once a newer one is complete)."""
 
 
+VALIDATION_SEED = 777
+"""Default seed of the validation goal set: neither a training seed of the docs' runs (9527, 1-4)
+nor the unseen test set's (2024)."""
+
+
+@dataclass(frozen=True)
+class ValidationConfig:
+    """Periodic evaluation of the deterministic actor on held-out goals, keeping the best model.
+
+    Success swings by tens of points between checkpoints while the final error stays flat
+    (docs/training.md), so the run keeps the actor that did best on goals that are neither the
+    training goals (seen) nor the test goals (unseen): ``best_model.zip``.
+    """
+
+    every_steps: int = 25_000
+    """Validate every this many environment steps (and at the end); 0 turns validation off."""
+    episodes: int = 50
+    """Validation goals, one episode each, the same goals every time."""
+    goal_seed: int = VALIDATION_SEED
+    """Seed of the validation goal sequence; must differ from ``algo.seed`` (the seen goals) and
+    from the unseen test seed (2024), or the selection would peek at a reported goal set."""
+
+
 @dataclass(frozen=True)
 class RunConfig:
     """A whole training run: the task, the algorithm, HER, the networks and the logging."""
@@ -116,6 +140,8 @@ class RunConfig:
     """Actor and critic sizes."""
     log: LogConfig = field(default_factory=LogConfig)
     """Monitoring and checkpoints."""
+    validation: ValidationConfig = field(default_factory=ValidationConfig)
+    """Held-out evaluation during training and best-model selection."""
 
     def __post_init__(self) -> None:
         validate(self)
@@ -141,6 +167,7 @@ def validate(config: RunConfig) -> None:
     for name, value in positive_ints.items():
         if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
             raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    _validate_validation(config)
     if a.algorithm not in ("crossq", "sac"):
         raise ValueError(f"algo.algorithm must be 'crossq' or 'sac', got {a.algorithm!r}")
     if not (math.isfinite(a.learning_rate) and a.learning_rate > 0):
@@ -180,6 +207,20 @@ def validate(config: RunConfig) -> None:
     ):
         if not units or any(isinstance(u, bool) or not isinstance(u, int) or u <= 0 for u in units):
             raise ValueError(f"{name} must be a non-empty list of positive integers, got {units!r}")
+
+
+def _validate_validation(config: RunConfig) -> None:
+    v = config.validation
+    for name, value in (("every_steps", v.every_steps), ("episodes", v.episodes)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < (name == "episodes"):
+            kind = "a positive integer" if name == "episodes" else "an integer >= 0 (0: off)"
+            raise ValueError(f"validation.{name} must be {kind}, got {value!r}")
+    if v.goal_seed in (config.algo.seed, UNSEEN_SEED):
+        which = "algo.seed (the seen goals)" if v.goal_seed == config.algo.seed else "the unseen goals' seed"
+        raise ValueError(
+            f"validation.goal_seed ({v.goal_seed}) equals {which}: choosing the best model on a "
+            "goal set that is reported would flatter it; pick another seed"
+        )
 
 
 def _require_auto_or_number(name: str, value: str, *, initial_value_allowed: bool) -> None:

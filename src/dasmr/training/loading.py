@@ -24,12 +24,23 @@ def load_model(path: Path, algorithm: Algorithm) -> OffPolicyAlgorithm:
     return ALGORITHMS[algorithm].load(path, custom_objects=_NO_BUFFER, device="cpu")
 
 
-def load_run_model(run_dir: Path) -> OffPolicyAlgorithm:
-    """The final model of a run directory, or its newest checkpoint's when it is unfinished."""
+def load_run_model(run_dir: Path, best: bool = False) -> OffPolicyAlgorithm:
+    """The final model of a run directory, or its newest checkpoint's when it is unfinished;
+    ``best``: the model that did best in validation during training (``best_model.zip``)."""
     from dasmr.training.checkpoint import latest_checkpoint
+    from dasmr.training.validation_log import BEST_MODEL
 
     run_dir = Path(run_dir)
     config = load_run_config(run_dir)
+    if best:
+        path = run_dir / BEST_MODEL
+        if not path.is_file():
+            raise FileNotFoundError(
+                f"run {run_dir} has no {BEST_MODEL}: it was trained with validation off "
+                "(validation.every_steps=0) or has not validated yet; leave out --best to use "
+                "its final model"
+            )
+        return load_model(path, config.algo.algorithm)
     path = run_dir / FINAL_MODEL
     if not path.is_file():
         checkpoint = latest_checkpoint(run_dir)

@@ -13,7 +13,14 @@ from __future__ import annotations
 from dataclasses import replace
 
 from dasmr.envs.config import EnvConfig
-from dasmr.training.config import AlgoConfig, HerConfig, LogConfig, NetworkConfig, RunConfig
+from dasmr.training.config import (
+    AlgoConfig,
+    HerConfig,
+    LogConfig,
+    NetworkConfig,
+    RunConfig,
+    ValidationConfig,
+)
 
 
 def paper() -> RunConfig:
@@ -57,12 +64,14 @@ def baseline() -> RunConfig:
 
 
 def smoke() -> RunConfig:
-    """Seconds-long run of the whole pipeline: 600 steps, 100-step episodes, tiny networks."""
+    """Seconds-long run of the whole pipeline: 600 steps, 100-step episodes, tiny networks,
+    validation on 3 goals every 300 steps."""
     return RunConfig(
         env=EnvConfig(max_episode_steps=100),
         algo=AlgoConfig(total_timesteps=600, learning_starts=200, buffer_size=10_000, batch_size=64),
         networks=NetworkConfig(actor_units=(32, 32), critic_units=(64, 64)),
         log=LogConfig(log_every_episodes=1, window_episodes=10, checkpoint_every_steps=200),
+        validation=ValidationConfig(every_steps=300, episodes=3),
     )
 
 

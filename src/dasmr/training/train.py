@@ -15,7 +15,7 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from dasmr.envs.config import EnvConfig
 from dasmr.envs.dasmr_env import DASMRGoalEnv
-from dasmr.training.callbacks import Checkpointer, EpisodeLogger, ProgressBar, StopOnSignal
+from dasmr.training.callbacks import Checkpointer, EpisodeLogger, ProgressBar, StopOnSignal, Validator
 from dasmr.training.checkpoint import latest_checkpoint
 from dasmr.training.config import RunConfig, auto_or_number
 from dasmr.training.her_buffer import SafetyHerReplayBuffer
@@ -136,14 +136,19 @@ def train(
         # A new goal sequence: replaying the first episodes' goals would bias the buffer.
         model.set_random_seed(config.algo.seed + checkpoint.step)
 
-    # 4. Callbacks: episode log, checkpoints, progress bar, clean stop on Ctrl-C.
+    # 4. Callbacks: episode log, checkpoints, validation, progress bar, clean stop on Ctrl-C.
     episodes = EpisodeLogger(log)
     stopper = StopOnSignal()
     checkpointer = Checkpointer(
         run_dir, config.log.checkpoint_every_steps, config.log.keep_checkpoints, episodes, stopper
     )
-    bar = ProgressBar(config.algo.total_timesteps, episodes, disable=not progress)
-    callbacks = CallbackList([stopper, episodes, checkpointer, bar])
+    validator = Validator(
+        run_dir, config.env, config.validation, lambda: log.wall_time_offset_s + episodes.elapsed_s()
+    )
+    if checkpoint is not None:
+        validator.log.restore(checkpoint.step)
+    bar = ProgressBar(config.algo.total_timesteps, episodes, validator.log, disable=not progress)
+    callbacks = CallbackList([stopper, episodes, checkpointer, validator, bar])
 
     # 5. Learn the remaining steps (none when resuming a finished run).
     remaining = config.algo.total_timesteps - model.num_timesteps
@@ -155,9 +160,12 @@ def train(
             tb_log_name="train",
             log_interval=10,
         )
-        # 6. Save: a final checkpoint (a stopped run saved its own), the model once finished.
+        # 6. Save: a final checkpoint (a stopped run saved its own), the final validation, the
+        # model once finished.
         if stopper.requested is None:
             checkpointer.save()
+            if config.validation.every_steps and validator.last_step != model.num_timesteps:
+                validator.validate()
             tmp = run_dir / "model.tmp.zip"
             model.save(tmp)
             os.replace(tmp, run_dir / FINAL_MODEL)

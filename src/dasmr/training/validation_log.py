@@ -1,0 +1,99 @@
+"""The record of validation during training: ``validation.csv``, and which row was best.
+
+:class:`dasmr.training.callbacks.Validator` validates the deterministic actor on held-out goals
+and writes its rows here; a row whose success rate beats every earlier one (ties: lower final
+error) has its model saved as ``best_model.zip`` and itself as ``best.json``. This module is the
+bookkeeping alone (no SB3, no simulator), so it can be restored on resume, tested and plotted.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+VALIDATION_CSV = "validation.csv"
+BEST_MODEL = "best_model.zip"
+BEST_META = "best.json"
+FIELDS = ("steps", "wall_time_s", "success_rate", "ae_mean", "spl", "collision_rate", "stall_rate")
+
+
+@dataclass(frozen=True)
+class ValidationRow:
+    """One validation: when, and the metrics of its episodes (rates in %, distances in m)."""
+
+    steps: int
+    wall_time_s: float
+    success_rate: float
+    ae_mean: float
+    spl: float
+    collision_rate: float
+    stall_rate: float
+
+    def beats(self, other: ValidationRow | None) -> bool:
+        """Higher success rate, or the same with a smaller mean final distance."""
+        if other is None:
+            return True
+        return (self.success_rate, -self.ae_mean) > (other.success_rate, -other.ae_mean)
+
+
+class ValidationLog:
+    """``validation.csv`` and the best row so far (``best.json``) of one run directory."""
+
+    def __init__(self, run_dir: Path) -> None:
+        self.csv_path = run_dir / VALIDATION_CSV
+        self.best_path = run_dir / BEST_META
+        self.best: ValidationRow | None = None
+
+    def add(self, row: ValidationRow) -> bool:
+        """Append ``row``; True when it is the new best (the caller then saves the model)."""
+        new_file = not self.csv_path.exists()
+        with open(self.csv_path, "a", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=FIELDS)
+            if new_file:
+                writer.writeheader()
+            writer.writerow(vars(row))
+        return row.beats(self.best)
+
+    def mark_best(self, row: ValidationRow) -> None:
+        """Record ``row`` as the best, once its model is safely on disk."""
+        self.best = row
+        tmp = self.best_path.with_name(self.best_path.name + ".tmp")
+        tmp.write_text(json.dumps(vars(row), indent=2))
+        os.replace(tmp, self.best_path)
+
+    def restore(self, step: int) -> None:
+        """Continue a run resumed from its checkpoint at ``step``.
+
+        Rows validated after the checkpoint are dropped, as the progress CSV's are. The best model
+        is kept even if it came from those dropped steps: it is a real actor of this run, and
+        deleting a saved model on resume would lose work. Later rows must beat it to replace it.
+        """
+        if self.csv_path.exists():
+            rows = [r for r in self.rows() if r.steps <= step]
+            with open(self.csv_path, "w", newline="") as handle:
+                writer = csv.DictWriter(handle, fieldnames=FIELDS)
+                writer.writeheader()
+                writer.writerows(vars(r) for r in rows)
+        if self.best_path.is_file():
+            self.best = ValidationRow(**json.loads(self.best_path.read_text()))
+
+    def rows(self) -> list[ValidationRow]:
+        """Every row of ``validation.csv``, oldest first."""
+        return read_validation_rows(self.csv_path)
+
+
+def read_validation_rows(path: Path) -> list[ValidationRow]:
+    """The rows of a ``validation.csv`` (empty when the file does not exist)."""
+    if not Path(path).is_file():
+        return []
+    with open(path, newline="") as handle:
+        return [
+            ValidationRow(
+                steps=int(r["steps"]),
+                **{k: float(r[k]) for k in FIELDS if k != "steps"},
+            )
+            for r in csv.DictReader(handle)
+        ]

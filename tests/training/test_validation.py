@@ -1,0 +1,109 @@
+"""Validation during training: the record, the best-model choice, its config, and a real run."""
+
+import json
+
+import numpy as np
+import pytest
+
+from dasmr.deploy.export import export_policy
+from dasmr.envs import DASMRGoalEnv
+from dasmr.evaluation.goalsets import unseen_goals
+from dasmr.evaluation.metrics import summarize
+from dasmr.evaluation.rollout import run_episodes
+from dasmr.training.config import apply_overrides
+from dasmr.training.loading import load_model, load_run_model
+from dasmr.training.presets import smoke
+from dasmr.training.train import train
+from dasmr.training.validation_log import (
+    BEST_META,
+    BEST_MODEL,
+    VALIDATION_CSV,
+    ValidationLog,
+    ValidationRow,
+    read_validation_rows,
+)
+
+from .test_train import observations
+
+
+def row(steps: int, sr: float, ae: float = 0.2) -> ValidationRow:
+    return ValidationRow(steps, float(steps), sr, ae, 0.5, 0.0, 0.0)
+
+
+def test_a_row_beats_another_by_success_then_by_final_error():
+    assert row(1, 50.0).beats(None)
+    assert row(2, 60.0, ae=0.5).beats(row(1, 50.0, ae=0.1))
+    assert not row(2, 40.0, ae=0.01).beats(row(1, 50.0, ae=0.5))
+    assert row(2, 50.0, ae=0.1).beats(row(1, 50.0, ae=0.2))
+    assert not row(2, 50.0, ae=0.2).beats(row(1, 50.0, ae=0.2))  # a tie keeps the earlier model
+
+
+def test_log_records_rows_and_restores_to_a_checkpoint(tmp_path):
+    log = ValidationLog(tmp_path)
+    for r in (row(100, 10.0), row(200, 30.0), row(300, 20.0)):
+        if log.add(r):
+            log.mark_best(r)
+    assert [r.steps for r in log.rows()] == [100, 200, 300]
+    assert log.best == row(200, 30.0)
+    assert json.loads((tmp_path / BEST_META).read_text())["steps"] == 200
+
+    resumed = ValidationLog(tmp_path)
+    resumed.restore(step=150)  # the run resumes from its checkpoint at step 150
+    assert [r.steps for r in resumed.rows()] == [100]
+    assert resumed.best == row(200, 30.0)  # the saved best model is kept, not forgotten
+    assert not resumed.add(row(250, 25.0))
+    assert [r.steps for r in read_validation_rows(tmp_path / VALIDATION_CSV)] == [100, 250]
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("validation.goal_seed=9527", "algo.seed"),
+        ("validation.goal_seed=2024", "unseen"),
+        ("validation.every_steps=-1", "validation.every_steps"),
+        ("validation.episodes=0", "validation.episodes"),
+    ],
+)
+def test_config_refuses_unusable_validation(override, message):
+    with pytest.raises(ValueError, match=message):
+        apply_overrides(smoke(), ["algo.seed=9527", override])
+
+
+def test_run_keeps_its_best_validated_model(smoke_run):
+    rows = read_validation_rows(smoke_run / VALIDATION_CSV)
+    assert [r.steps for r in rows] == [300, 600]  # every 300 steps; the last one at the end
+    best = json.loads((smoke_run / BEST_META).read_text())
+    winner = rows[0] if not rows[1].beats(rows[0]) else rows[1]
+    assert best == vars(winner)
+    assert load_model(smoke_run / BEST_MODEL, "crossq").num_timesteps == winner.steps
+    assert load_run_model(smoke_run, best=True).num_timesteps == winner.steps
+
+
+def test_final_validation_row_is_what_evaluation_measures(smoke_run):
+    """The validation rollouts are the evaluation's: same policy export, loop and metrics."""
+    config = smoke()
+    model = load_run_model(smoke_run)
+    env = DASMRGoalEnv(config.env)
+    episodes = run_episodes(
+        env, export_policy(model, {}), unseen_goals(config.env, 3, config.validation.goal_seed)
+    )
+    env.close()
+    metrics = summarize(episodes)
+    last = read_validation_rows(smoke_run / VALIDATION_CSV)[-1]
+    assert last.success_rate == metrics["success_rate"]
+    assert last.ae_mean == pytest.approx(metrics["ae_mean"], abs=1e-4)
+
+
+def test_validation_does_not_change_what_is_learned(tmp_path):
+    """Validating rolls out a separate env: the training run's actions stay bit-identical."""
+    on = apply_overrides(smoke(), ["algo.total_timesteps=400", "validation.every_steps=150"])
+    off = apply_overrides(on, ["validation.every_steps=0"])
+    a = train(on, tmp_path / "on", progress=False)
+    b = train(off, tmp_path / "off", progress=False)
+    assert len(read_validation_rows(a.run_dir / VALIDATION_CSV)) == 3  # 150, 300 and the end
+    assert not (b.run_dir / VALIDATION_CSV).exists() and not (b.run_dir / BEST_MODEL).exists()
+    ma, mb = load_run_model(a.run_dir), load_run_model(b.run_dir)
+    for obs in observations(20, seed=5):
+        assert np.array_equal(ma.predict(obs, deterministic=True)[0], mb.predict(obs, deterministic=True)[0])
+    with pytest.raises(FileNotFoundError, match="validation off"):
+        load_run_model(b.run_dir, best=True)
