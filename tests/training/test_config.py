@@ -34,8 +34,10 @@ def test_fast_keeps_the_papers_task_reward_and_method():
     f, p = preset("fast"), preset("paper")
     assert f.env == p.env  # same robot, scene, goals, reward, state, action, episode limit
     assert f.algo.algorithm == "crossq" and f.her.enabled and f.her.n_sampled_goal == 16
-    assert f.algo.train_freq == f.algo.gradient_steps  # update-to-data ratio 1, as the paper
-    assert f.algo.total_timesteps < p.algo.total_timesteps
+    assert f.algo.gradient_steps / f.algo.train_freq == 0.5  # half an update per env step
+    assert f.algo.policy_delay == 1  # ... and an actor update at each of them
+    assert f.validation.every_steps > 0  # the best validated actor is kept
+    assert f.networks.actor_units == p.networks.actor_units
 
 
 def test_baseline_fast_is_the_baseline_on_the_fast_budget():

@@ -34,7 +34,7 @@ def paper() -> RunConfig:
 
 
 def fast() -> RunConfig:
-    """The paper's method on a 2-core CPU budget: 200,000 steps, about 35-40 minutes here.
+    """The paper's method on a 2-core CPU budget: 400,000 steps at half an update per step.
 
     Changes to :func:`paper`, each measured in docs/training.md's lever study:
 
@@ -43,12 +43,16 @@ def fast() -> RunConfig:
       success rate at 100k steps against 0.99 (0.998 was worse).
     * relabelled transitions that reach their new goal are terminal, as the env's own episodes
       are (``her.relabelled_success_terminates``).
-    * updates in blocks of 8 (train_freq = gradient_steps = 8): the same update-to-data ratio of
-      1, with the replay sampling and the jitted update loop amortised over 8 steps (1.3x faster).
-    * 200,000 steps instead of 300,000.
+    * half an update per environment step, in blocks (train_freq 16, gradient_steps 8): twice the
+      steps per second of one update per step, so more of the budget goes to experience.
+    * an actor update at every critic update (policy_delay 1, SBX's default is 3): with half the
+      critic updates the actor would otherwise get a sixth of an update per step.
+    * 400,000 steps instead of 300,000; the run keeps its best validated actor (best_model.zip).
     """
     return RunConfig(
-        algo=AlgoConfig(total_timesteps=200_000, gamma=0.995, train_freq=8, gradient_steps=8),
+        algo=AlgoConfig(
+            total_timesteps=400_000, gamma=0.995, train_freq=16, gradient_steps=8, policy_delay=1
+        ),
         her=HerConfig(relabelled_success_terminates=True),
         networks=NetworkConfig(critic_units=(256, 256)),
     )
