@@ -27,7 +27,8 @@ from dasmr.training.config import RunConfig
 
 
 def main() -> None:
-    defaults = RunConfig().validation
+    config = RunConfig()
+    defaults = config.validation
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--policy", type=Path, default=pretrained_path())
     parser.add_argument("--episodes", type=int, default=defaults.episodes)
@@ -36,7 +37,7 @@ def main() -> None:
     machine = f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores"
     print(f"machine: {machine}; policy {args.policy.name}")
     policy = NumpyPolicy.load(args.policy)
-    env_config = RunConfig().env
+    env_config = config.env
     goals = unseen_goals(env_config, args.episodes, defaults.goal_seed)
     times, steps, success = [], 0, 0.0
     for _ in range(args.rounds):

@@ -81,13 +81,15 @@ def plot_curves(
         data = [read_progress(r) for r in runs]
         for ax, key, scale in ((ax_sr, "success_rate", 100.0), (ax_r, "mean_reward", 1.0)):
             if len(data) == 1:
-                ax.plot(x_scale * data[0][column], scale * data[0][key], lw=1.2, label=label)
-                continue
-            grid = np.linspace(0, min(x_scale * d[column].max() for d in data), 200)
-            values = np.array([np.interp(grid, x_scale * d[column], scale * d[key]) for d in data])
-            (line,) = ax.plot(grid, values.mean(axis=0), lw=1.2, label=f"{label} (n={len(data)})")
-            ax.fill_between(grid, values.min(axis=0), values.max(axis=0), color=line.get_color(), alpha=0.2)
-        _validation_dots(ax_sr, runs, x_axis, ax_sr.lines[-1].get_color())
+                (line,) = ax.plot(x_scale * data[0][column], scale * data[0][key], lw=1.2, label=label)
+            else:
+                grid = np.linspace(0, min(x_scale * d[column].max() for d in data), 200)
+                values = np.array([np.interp(grid, x_scale * d[column], scale * d[key]) for d in data])
+                (line,) = ax.plot(grid, values.mean(axis=0), lw=1.2, label=f"{label} (n={len(data)})")
+                band = (values.min(axis=0), values.max(axis=0))
+                ax.fill_between(grid, *band, color=line.get_color(), alpha=0.2)
+            if ax is ax_sr:
+                _validation_dots(ax_sr, runs, x_axis, line.get_color())
     ax_sr.set_ylabel("success rate [%]\n(lines: training, last 100 ep.; dots: validation)")
     ax_sr.set_ylim(0, 100)
     ax_r.set_ylabel("mean episode reward, last 100 episodes")

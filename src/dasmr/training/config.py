@@ -163,6 +163,7 @@ def validate(config: RunConfig) -> None:
         "log.window_episodes": config.log.window_episodes,
         "log.checkpoint_every_steps": config.log.checkpoint_every_steps,
         "log.keep_checkpoints": config.log.keep_checkpoints,
+        "validation.episodes": config.validation.episodes,
     }
     for name, value in positive_ints.items():
         if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
@@ -211,10 +212,8 @@ def validate(config: RunConfig) -> None:
 
 def _validate_validation(config: RunConfig) -> None:
     v = config.validation
-    for name, value in (("every_steps", v.every_steps), ("episodes", v.episodes)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < (name == "episodes"):
-            kind = "a positive integer" if name == "episodes" else "an integer >= 0 (0: off)"
-            raise ValueError(f"validation.{name} must be {kind}, got {value!r}")
+    if isinstance(v.every_steps, bool) or not isinstance(v.every_steps, int) or v.every_steps < 0:
+        raise ValueError(f"validation.every_steps must be an integer >= 0 (0: off), got {v.every_steps!r}")
     if v.goal_seed in (config.algo.seed, UNSEEN_SEED):
         which = "algo.seed (the seen goals)" if v.goal_seed == config.algo.seed else "the unseen goals' seed"
         raise ValueError(

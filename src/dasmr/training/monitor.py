@@ -57,12 +57,7 @@ class EpisodeLog:
             "wall_time_s": round(self.wall_time_offset_s + wall_time_s, 3),
             **self.stats(),
         }
-        new_file = not self.csv_path.exists()
-        with open(self.csv_path, "a", newline="") as handle:
-            writer = csv.DictWriter(handle, fieldnames=CSV_FIELDS)
-            if new_file:
-                writer.writeheader()
-            writer.writerow(row)
+        append_row(self.csv_path, CSV_FIELDS, row)
         return row
 
     def stats(self) -> dict[str, float]:
@@ -90,10 +85,26 @@ class EpisodeLog:
         self.wall_time_offset_s = float(state["wall_time_s"])
         self.window.clear()
         self.window.extend(Episode(**e) for e in state["window"])
-        if self.csv_path.exists():
-            with open(self.csv_path, newline="") as handle:
-                rows = [r for r in csv.DictReader(handle) if int(r["steps"]) <= step]
-            with open(self.csv_path, "w", newline="") as handle:
-                writer = csv.DictWriter(handle, fieldnames=CSV_FIELDS)
-                writer.writeheader()
-                writer.writerows(rows)
+        drop_rows_after(self.csv_path, CSV_FIELDS, step)
+
+
+def append_row(path: Path, fields: tuple[str, ...], row: dict[str, Any]) -> None:
+    """Append one row to a run's CSV log, writing the header first if the file is new."""
+    new_file = not path.exists()
+    with open(path, "a", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=fields)
+        if new_file:
+            writer.writeheader()
+        writer.writerow(row)
+
+
+def drop_rows_after(path: Path, fields: tuple[str, ...], step: int) -> None:
+    """Keep only the rows of a run's CSV log with ``steps <= step`` (a resume from that step)."""
+    if not path.exists():
+        return
+    with open(path, newline="") as handle:
+        rows = [r for r in csv.DictReader(handle) if int(r["steps"]) <= step]
+    with open(path, "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=fields)
+        writer.writeheader()
+        writer.writerows(rows)

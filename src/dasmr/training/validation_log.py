@@ -14,6 +14,8 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+from dasmr.training.monitor import append_row, drop_rows_after
+
 VALIDATION_CSV = "validation.csv"
 BEST_MODEL = "best_model.zip"
 BEST_META = "best.json"
@@ -49,12 +51,7 @@ class ValidationLog:
 
     def add(self, row: ValidationRow) -> bool:
         """Append ``row``; True when it is the new best (the caller then saves the model)."""
-        new_file = not self.csv_path.exists()
-        with open(self.csv_path, "a", newline="") as handle:
-            writer = csv.DictWriter(handle, fieldnames=FIELDS)
-            if new_file:
-                writer.writeheader()
-            writer.writerow(vars(row))
+        append_row(self.csv_path, FIELDS, vars(row))
         return row.beats(self.best)
 
     def mark_best(self, row: ValidationRow) -> None:
@@ -71,12 +68,7 @@ class ValidationLog:
         is kept even if it came from those dropped steps: it is a real actor of this run, and
         deleting a saved model on resume would lose work. Later rows must beat it to replace it.
         """
-        if self.csv_path.exists():
-            rows = [r for r in self.rows() if r.steps <= step]
-            with open(self.csv_path, "w", newline="") as handle:
-                writer = csv.DictWriter(handle, fieldnames=FIELDS)
-                writer.writeheader()
-                writer.writerows(vars(r) for r in rows)
+        drop_rows_after(self.csv_path, FIELDS, step)
         if self.best_path.is_file():
             self.best = ValidationRow(**json.loads(self.best_path.read_text()))
 
