@@ -11,6 +11,7 @@ from dasmr.evaluation.metrics import (
     path_length,
     spl,
     stalled,
+    stopped_short,
     succeeded,
     success_step,
     summarize,
@@ -117,6 +118,19 @@ def test_stall_is_a_failure_flipping_speed_sign_every_step_of_the_window():
     with pytest.raises(ValueError, match="at least 2"):
         stalled(STRAIGHT, window_steps=1)
     assert summarize([dithering(300, 200), STRAIGHT])["stall_rate"] == 50.0
+
+
+def test_stopped_short_is_a_failure_whose_centre_ends_standing():
+    standing = dithering(300, 200)  # x = y = 0 throughout
+    assert stopped_short(standing, window_steps=200)
+    creeping = episode(np.linspace(0.0, 0.1, 301), [0.0] * 301)  # 0.1 m in 300 steps, never near the goal
+    assert stopped_short(creeping, window_steps=100)  # 0.033 m over the last 100 steps
+    assert not stopped_short(creeping, window_steps=200)  # 0.067 m over the last 200 steps
+    assert not stopped_short(dithering(150, 150), window_steps=200)  # shorter than the window
+    assert not stopped_short(STRAIGHT, window_steps=1)  # a success never stops short
+    with pytest.raises(ValueError, match="at least 1"):
+        stopped_short(STRAIGHT, window_steps=0)
+    assert summarize([standing, creeping, STRAIGHT])["stop_rate"] == pytest.approx(100.0 / 3)
 
 
 def test_summary_keys_and_values():

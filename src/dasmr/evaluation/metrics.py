@@ -22,6 +22,10 @@ STALL_WINDOW_STEPS = 200
 """A failure is a stall when the speed action changed sign at every one of this many last steps
 (5 s at 40 Hz): the actor dithers on the spot instead of driving on."""
 
+STOP_TRAVEL_M = 0.05
+"""A failure stopped short when its centre travelled less than this over its last
+``STALL_WINDOW_STEPS`` steps: it ended standing, dithering or not."""
+
 
 def success_step(e: EpisodeRecord) -> int | None:
     """The first step at which the episode succeeded, or None if it never did."""
@@ -98,6 +102,20 @@ def stalled(e: EpisodeRecord, window_steps: int = STALL_WINDOW_STEPS) -> bool:
     return bool(np.all(v[1:] * v[:-1] < 0))
 
 
+def stopped_short(
+    e: EpisodeRecord, window_steps: int = STALL_WINDOW_STEPS, travel_m: float = STOP_TRAVEL_M
+) -> bool:
+    """Whether a failed episode ends standing: its centre's path over the last ``window_steps``
+    steps is shorter than ``travel_m``. Every stall stops short; so does an actor that holds
+    v = 0. Successes and episodes shorter than the window never stop short."""
+    if window_steps < 1:
+        raise ValueError(f"the stop window needs at least 1 step, got {window_steps}")
+    if succeeded(e) or e.steps < window_steps:
+        return False
+    x, y = e.x[-window_steps - 1 :], e.y[-window_steps - 1 :]
+    return float(np.sum(np.hypot(np.diff(x), np.diff(y)))) < travel_m
+
+
 def summarize(
     episodes: Sequence[EpisodeRecord], reference_lengths: Sequence[float] | None = None
 ) -> dict[str, object]:
@@ -125,6 +143,7 @@ def summarize(
         "mean_path_length_m": float(np.mean([path_length(e) for e in episodes])),
         "direction_reversals": float(np.mean([direction_reversals(e) for e in episodes])),
         "stall_rate": 100.0 * float(np.mean([stalled(e) for e in episodes])),
+        "stop_rate": 100.0 * float(np.mean([stopped_short(e) for e in episodes])),
         "goals": [[float(e.goal[0]), float(e.goal[1])] for e in episodes],
     }
     if reference_lengths is not None:
