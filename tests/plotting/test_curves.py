@@ -16,3 +16,23 @@ def test_runs_differing_only_in_seed_length_or_logging_are_one_curve(tmp_path):
         (tmp_path / name).mkdir()
         write_json(tmp_path / name / "config.json", apply_overrides(fast(), overrides))
     assert _group_key(tmp_path / "a") == _group_key(tmp_path / "b") != _group_key(tmp_path / "c")
+
+
+def test_step_axis_ticks_read_in_thousands(tmp_path, monkeypatch):
+    import dasmr.plotting.curves as curves
+
+    run = tmp_path / "run"
+    run.mkdir()
+    write_json(run / "config.json", fast())
+    rows = ["steps,episodes,wall_time_s,mean_reward,success_rate,collision_rate,out_of_bounds_rate,mean_length"]
+    rows += [f"{s},{s // 800},{s / 100},-500,0.5,0,0,800" for s in range(8000, 400001, 8000)]
+    (run / "progress.csv").write_text("\n".join(rows) + "\n")
+    figures = []
+    monkeypatch.setattr(curves, "save_figure", lambda fig, out: figures.append(fig) or out)
+    curves.plot_curves([run], tmp_path / "curves.png")
+    (fig,) = figures
+    fig.canvas.draw()
+    labels = [t.get_text() for t in fig.axes[0].get_xticklabels() if t.get_text()]
+    curves.plt.close(fig)
+    assert "200k" in labels, labels
+    assert all(len(text) <= 4 for text in labels), labels

@@ -16,6 +16,7 @@ from typing import Literal
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.ticker import EngFormatter
 
 from dasmr.plotting.scene import save_figure
 from dasmr.training.monitor import CSV_NAME
@@ -96,6 +97,8 @@ def plot_curves(
     for ax in (ax_sr, ax_r):
         ax.set_xlabel(x_label)
         ax.grid(alpha=0.3)
+        if x_axis == "steps":
+            ax.xaxis.set_major_formatter(EngFormatter(sep=""))  # 100k, not 100000 run into its neighbours
     ax_sr.legend(fontsize=7)
     return save_figure(fig, out)
 
