@@ -3,6 +3,7 @@
 from dasmr.configio import write_json
 from dasmr.plotting.curves import _group_key
 from dasmr.training.config import apply_overrides
+from dasmr.training.monitor import CSV_FIELDS
 from dasmr.training.presets import fast
 
 
@@ -24,7 +25,7 @@ def test_step_axis_ticks_read_in_thousands(tmp_path, monkeypatch):
     run = tmp_path / "run"
     run.mkdir()
     write_json(run / "config.json", fast())
-    rows = ["steps,episodes,wall_time_s,mean_reward,success_rate,collision_rate,out_of_bounds_rate,mean_length"]
+    rows = [",".join(CSV_FIELDS)]
     rows += [f"{s},{s // 800},{s / 100},-500,0.5,0,0,800" for s in range(8000, 400001, 8000)]
     (run / "progress.csv").write_text("\n".join(rows) + "\n")
     figures = []
