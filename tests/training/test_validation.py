@@ -21,6 +21,7 @@ from dasmr.training.validation_log import (
     ValidationLog,
     ValidationRow,
     read_validation_rows,
+    validation_due,
 )
 
 from .test_train import observations
@@ -107,3 +108,23 @@ def test_validation_does_not_change_what_is_learned(tmp_path):
         assert np.array_equal(ma.predict(obs, deterministic=True)[0], mb.predict(obs, deterministic=True)[0])
     with pytest.raises(FileNotFoundError, match="validation off"):
         load_run_model(b.run_dir, best=True)
+
+
+def test_validation_is_due_once_per_window_of_steps():
+    assert not validation_due(24_992, 0, 25_000)
+    assert validation_due(25_008, 0, 25_000)
+    assert not validation_due(49_000, 25_008, 25_000)
+    assert validation_due(75_000, 50_132, 25_000)  # resumed at 68,985: still at 75k, not 93,985
+    assert validation_due(25_132, 0, 25_000)  # resumed past 25k without a validation: catch up
+    assert not validation_due(10**6, 0, 0)  # 0 turns validation off
+
+
+def test_resumed_run_validates_on_the_same_grid(tmp_path):
+    run_dir = tmp_path / "run"
+    train(apply_overrides(smoke(), ["algo.total_timesteps=450"]), run_dir, progress=False)
+    train(None, run_dir, resume=True, progress=False, total_timesteps=700)
+    steps = [r.steps for r in read_validation_rows(run_dir / VALIDATION_CSV)]
+    # every 300 steps and at each end (450, 700): the resumed part's first validation is at
+    # 600, where an uninterrupted run has it, not 300 steps after the resume (750 > 700)
+    assert [s // 300 for s in steps] == [1, 1, 2, 2], steps
+    assert steps[1] == 450 and steps[-1] == 700 and 600 <= steps[2] < 650, steps

@@ -24,7 +24,7 @@ from dasmr.evaluation.rollout import run_episodes
 from dasmr.training.checkpoint import save_checkpoint
 from dasmr.training.config import ValidationConfig
 from dasmr.training.monitor import Episode, EpisodeLog
-from dasmr.training.validation_log import BEST_MODEL, ValidationLog, ValidationRow
+from dasmr.training.validation_log import BEST_MODEL, ValidationLog, ValidationRow, validation_due
 
 
 class EpisodeLogger(BaseCallback):
@@ -136,10 +136,13 @@ class Validator(BaseCallback):
         self.last_step = -1
 
     def _on_training_start(self) -> None:
-        self.last_step = self.model.num_timesteps
+        # The last validation kept in the log (restored to the checkpoint on resume), not the
+        # step training starts from: a run resumed mid-window validates where it would have.
+        rows = self.log.rows()
+        self.last_step = rows[-1].steps if rows else 0
 
     def _on_rollout_start(self) -> None:
-        if self.every and self.model.num_timesteps - self.last_step >= self.every:
+        if validation_due(self.model.num_timesteps, self.last_step, self.every):
             self.validate()
 
     def _on_step(self) -> bool:

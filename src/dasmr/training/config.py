@@ -118,7 +118,8 @@ class ValidationConfig:
     """
 
     every_steps: int = 25_000
-    """Validate every this many environment steps (and at the end); 0 turns validation off."""
+    """Validate once in every window of this many environment steps (at its first rollout: 25k,
+    50k, ..., also across a resume) and at the end; 0 turns validation off."""
     episodes: int = 50
     """Validation goals, one episode each, the same goals every time."""
     goal_seed: int = VALIDATION_SEED

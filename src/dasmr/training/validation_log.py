@@ -77,6 +77,13 @@ class ValidationLog:
         return read_validation_rows(self.csv_path)
 
 
+def validation_due(step: int, last_validated_step: int, every_steps: int) -> bool:
+    """Whether a run at ``step`` has entered a new ``every_steps`` window since its last
+    validation (0 when it has none): validations land once per window, at 25k, 50k, 75k, ...,
+    wherever a run was stopped and resumed. ``every_steps`` 0 never validates."""
+    return every_steps > 0 and step // every_steps > last_validated_step // every_steps
+
+
 def read_validation_rows(path: Path) -> list[ValidationRow]:
     """The rows of a ``validation.csv`` (empty when the file does not exist)."""
     if not Path(path).is_file():
