@@ -106,8 +106,8 @@ def stopped_short(
     e: EpisodeRecord, window_steps: int = STALL_WINDOW_STEPS, travel_m: float = STOP_TRAVEL_M
 ) -> bool:
     """Whether a failed episode ends standing: its centre's path over the last ``window_steps``
-    steps is shorter than ``travel_m``. Every stall stops short; so does an actor that holds
-    v = 0. Successes and episodes shorter than the window never stop short."""
+    steps is shorter than ``travel_m``: an actor holding v = 0, or dithering with small speed
+    actions (most stalls; a stall with large alternating speeds can rock farther). Successes and episodes shorter than the window never stop short."""
     if window_steps < 1:
         raise ValueError(f"the stop window needs at least 1 step, got {window_steps}")
     if succeeded(e) or e.steps < window_steps:
