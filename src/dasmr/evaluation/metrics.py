@@ -107,7 +107,8 @@ def stopped_short(
 ) -> bool:
     """Whether a failed episode ends standing: its centre's path over the last ``window_steps``
     steps is shorter than ``travel_m``: an actor holding v = 0, or dithering with small speed
-    actions (most stalls; a stall with large alternating speeds can rock farther). Successes and episodes shorter than the window never stop short."""
+    actions (most stalls; a stall with large alternating speeds can rock farther). Successes
+    and episodes shorter than the window never stop short."""
     if window_steps < 1:
         raise ValueError(f"the stop window needs at least 1 step, got {window_steps}")
     if succeeded(e) or e.steps < window_steps:
