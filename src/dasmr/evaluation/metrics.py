@@ -45,9 +45,10 @@ def succeeded(e: EpisodeRecord) -> bool:
     return success_step(e) is not None
 
 
-def path_length(e: EpisodeRecord) -> float:
-    """Length of the path of the centre [m]."""
-    return float(np.hypot(np.diff(e.x), np.diff(e.y)).sum())
+def path_length(e: EpisodeRecord, last_steps: int | None = None) -> float:
+    """Length of the path of the centre [m]: the whole episode's, or its last ``last_steps``'."""
+    start = 0 if last_steps is None else max(len(e.x) - 1 - last_steps, 0)
+    return float(np.hypot(np.diff(e.x[start:]), np.diff(e.y[start:])).sum())
 
 
 def straight_line_length(e: EpisodeRecord) -> float:
@@ -113,8 +114,7 @@ def stopped_short(
         raise ValueError(f"the stop window needs at least 1 step, got {window_steps}")
     if succeeded(e) or e.steps < window_steps:
         return False
-    x, y = e.x[-window_steps - 1 :], e.y[-window_steps - 1 :]
-    return float(np.sum(np.hypot(np.diff(x), np.diff(y)))) < travel_m
+    return path_length(e, last_steps=window_steps) < travel_m
 
 
 def summarize(
