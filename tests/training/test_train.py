@@ -18,7 +18,7 @@ from dasmr.training.config import AlgoConfig, LogConfig, NetworkConfig, RunConfi
 from dasmr.training.loading import load_model, load_run_model
 from dasmr.training.presets import smoke
 from dasmr.training.rundir import load_run_config
-from dasmr.training.train import train
+from dasmr.training.train import TRUNCATION_WARNING, train
 from dasmr.training.validation_log import VALIDATION_CSV, read_validation_rows
 
 
@@ -126,7 +126,10 @@ def test_killed_run_resumes_without_gaps_or_duplicates(tmp_path, sig):
     stopped_at = latest_checkpoint(run_dir).step
     assert 0 < stopped_at < 1500
     second = _start(run_dir, "--resume", str(run_dir))
-    assert second.wait(timeout=400) == 0, second.stdout.read().decode()
+    code = second.wait(timeout=400)
+    output = second.stdout.read().decode()
+    assert code == 0, output
+    assert TRUNCATION_WARNING not in output  # the resumed episode is closed silently
     assert (run_dir / "model.zip").is_file()
     _check_continuity(run_dir, 1500)
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -24,6 +25,8 @@ from dasmr.training.rundir import FINAL_MODEL, TENSORBOARD, create_run_dir, exte
 
 GOAL_SLOT = (2, 4)
 """Where X_d sits in the env's 16-number observation (see DASMRGoalEnv's observation table)."""
+TRUNCATION_WARNING = "The last trajectory in the replay buffer will be truncated"
+"""Start of the warning SB3's HER buffer gives when a checkpoint's unfinished episode is closed."""
 ALGORITHMS: dict[str, type[OffPolicyAlgorithm]] = {"crossq": CrossQ, "sac": SAC}
 
 
@@ -131,7 +134,11 @@ def train(
         (run_dir / CSV_NAME).unlink(missing_ok=True)
     else:
         model = algorithm.load(checkpoint.model_path, env=env, tensorboard_log=str(tensorboard_dir))
-        model.load_replay_buffer(checkpoint.buffer_path)
+        with warnings.catch_warnings():
+            # A resumed run always starts a new episode, so closing the checkpoint's unfinished
+            # one is right; SB3's warning is about continuing that episode, which never happens.
+            warnings.filterwarnings("ignore", message=TRUNCATION_WARNING)
+            model.load_replay_buffer(checkpoint.buffer_path, truncate_last_traj=True)
         log.restore(checkpoint.meta["log"], checkpoint.step)
         # A new goal sequence: replaying the first episodes' goals would bias the buffer.
         model.set_random_seed(config.algo.seed + checkpoint.step)
