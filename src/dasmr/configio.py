@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import types
 import typing
 from pathlib import Path
 from typing import Any, TypeVar
@@ -43,6 +44,11 @@ def _coerce(name: str, annotation: Any, value: Any) -> Any:
     if dataclasses.is_dataclass(annotation):
         return from_dict(annotation, value)  # type: ignore[arg-type]
     origin = typing.get_origin(annotation)
+    if origin is types.UnionType and type(None) in typing.get_args(annotation):  # X | None
+        if value is None:
+            return None
+        (inner,) = (a for a in typing.get_args(annotation) if a is not type(None))
+        return _coerce(name, inner, value)
     if origin is tuple:
         if not isinstance(value, list | tuple):
             raise ValueError(f"{name} must be a list, got {value!r}")

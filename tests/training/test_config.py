@@ -66,6 +66,15 @@ def test_overrides_are_typed():
     assert c.algo.total_timesteps == 5000 and c.networks.critic_units == (512, 512)
     assert c.env.terminate_on_success is False and c.algo.algorithm == "sac"
     assert c.env.robot.wheel_radius_m == 0.2
+    assert c.algo.learning_rate_final is None
+    assert apply_overrides(c, ["algo.learning_rate_final=3e-5"]).algo.learning_rate_final == 3e-5
+    assert apply_overrides(c, ["algo.learning_rate_final=1"]).algo.learning_rate_final == 1.0
+    assert (
+        apply_overrides(
+            c, ["algo.learning_rate_final=3e-5", "algo.learning_rate_final=null"]
+        ).algo.learning_rate_final
+        is None
+    )
 
 
 @pytest.mark.parametrize(
@@ -86,6 +95,8 @@ def test_overrides_are_typed():
         ("algo.exploration_hold_steps=0", "exploration_hold_steps must be a positive integer"),
         ("algo.exploration_hold_steps=3", "must divide algo.train_freq"),
         ('algo.target_entropy="low"', "target_entropy must be 'auto' or a number"),
+        ("algo.learning_rate_final=0", "learning_rate_final must be positive"),
+        ("algo.learning_rate_final=fast", "learning_rate_final must be a number"),
     ],
 )
 def test_bad_overrides_name_the_field(override, message):

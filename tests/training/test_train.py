@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from dasmr.envs import DASMRGoalEnv, EnvConfig
-from dasmr.training.checkpoint import latest_checkpoint
+from dasmr.training.checkpoint import latest_checkpoint, list_checkpoints
 from dasmr.training.config import AlgoConfig, LogConfig, NetworkConfig, RunConfig, apply_overrides
 from dasmr.training.loading import load_model, load_run_model
 from dasmr.training.presets import smoke
@@ -238,3 +238,36 @@ def test_target_entropy_reaches_the_model(tmp_path, setting, expected):
     config = apply_overrides(smoke(), [f'algo.target_entropy="{setting}"'])
     model = build_model(config, make_env(config.env), tmp_path)
     assert model.target_entropy == pytest.approx(expected)  # "auto": minus the 2 action dimensions
+
+
+def _step_sizes(model) -> tuple[float, float]:
+    return tuple(
+        float(state.opt_state.hyperparams["learning_rate"])
+        for state in (model.policy.actor_state, model.policy.qf_state)
+    )
+
+
+def test_learning_rate_anneals_in_crossq_and_across_a_resume(tmp_path):
+    from dasmr.training.algorithms import ScheduledCrossQ
+    from dasmr.training.train import build_model, make_env
+
+    config = apply_overrides(smoke(), ["algo.total_timesteps=400", "algo.learning_rate_final=3e-5"])
+    fresh = build_model(config, make_env(config.env), tmp_path / "tb")
+    assert isinstance(fresh, ScheduledCrossQ) and _step_sizes(fresh) == pytest.approx((3e-4, 3e-4))
+    constant = build_model(smoke(), make_env(smoke().env), tmp_path / "tb")
+    assert not isinstance(constant, ScheduledCrossQ)  # the presets' runs stay plain SBX CrossQ
+
+    run_dir = tmp_path / "run"
+    train(config, run_dir, progress=False)
+    train(None, run_dir, resume=True, progress=False, total_timesteps=800)  # anneals over 800 now
+    checkpoints = list_checkpoints(run_dir)
+    assert [c.step for c in checkpoints] == [600, 800]
+
+    def rate(step: int, total: int) -> float:  # after the update phase at ``step``
+        return 3e-4 + (3e-5 - 3e-4) * step / total
+
+    mid = load_model(checkpoints[0].model_path, "crossq")
+    assert _step_sizes(mid) == pytest.approx((rate(600, 800),) * 2, rel=1e-5)
+    end = load_run_model(run_dir)
+    assert _step_sizes(end) == pytest.approx((3e-5, 3e-5), rel=1e-5)
+    assert np.isfinite(end.predict(observations(1)[0], deterministic=True)[0]).all()

@@ -59,6 +59,10 @@ class AlgoConfig:
     """Environment steps of the whole run."""
     learning_rate: float = 3e-4
     """Adam step size of actor and critic (Table I: alpha_A = alpha_C = 3e-4)."""
+    learning_rate_final: float | None = None
+    """Step size at the run's last step, annealed linearly from ``learning_rate`` over
+    ``total_timesteps`` (over the new total after ``--total-steps``); None keeps ``learning_rate``
+    throughout (Table I). The entropy coefficient's optimiser keeps ``learning_rate``."""
     buffer_size: int = 1_000_000
     """Replay buffer capacity in transitions."""
     batch_size: int = 256
@@ -174,6 +178,9 @@ def validate(config: RunConfig) -> None:
         raise ValueError(f"algo.algorithm must be 'crossq' or 'sac', got {a.algorithm!r}")
     if not (math.isfinite(a.learning_rate) and a.learning_rate > 0):
         raise ValueError(f"algo.learning_rate must be positive, got {a.learning_rate}")
+    final = a.learning_rate_final
+    if final is not None and not (math.isfinite(final) and final > 0):
+        raise ValueError(f"algo.learning_rate_final must be positive (or null: constant), got {final}")
     if not 0.0 < a.gamma <= 1.0:
         raise ValueError(f"algo.gamma must lie in (0, 1], got {a.gamma}")
     if a.learning_starts < 0:

@@ -6,6 +6,7 @@ from pathlib import Path
 
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
+from dasmr.training.algorithms import ALGORITHMS
 from dasmr.training.config import Algorithm
 from dasmr.training.rundir import FINAL_MODEL, load_run_config
 
@@ -16,8 +17,6 @@ _NO_BUFFER = {"replay_buffer_class": None, "replay_buffer_kwargs": {}, "buffer_s
 
 def load_model(path: Path, algorithm: Algorithm) -> OffPolicyAlgorithm:
     """Load an SBX model zip for inference."""
-    from dasmr.training.train import ALGORITHMS
-
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no model file at {path}")

@@ -9,13 +9,13 @@ from pathlib import Path
 from typing import Any
 
 import jax
-from sbx import SAC, CrossQ
 from stable_baselines3.common.callbacks import CallbackList
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from dasmr.envs.config import EnvConfig
 from dasmr.envs.dasmr_env import DASMRGoalEnv
+from dasmr.training.algorithms import algorithm_class, scheduled_lr_kwargs
 from dasmr.training.callbacks import Checkpointer, EpisodeLogger, ProgressBar, StopOnSignal, Validator
 from dasmr.training.checkpoint import latest_checkpoint
 from dasmr.training.config import RunConfig, auto_or_number
@@ -27,7 +27,6 @@ GOAL_SLOT = (2, 4)
 """Where X_d sits in the env's 16-number observation (see DASMRGoalEnv's observation table)."""
 TRUNCATION_WARNING = "The last trajectory in the replay buffer will be truncated"
 """Start of the warning SB3's HER buffer gives when a checkpoint's unfinished episode is closed."""
-ALGORITHMS: dict[str, type[OffPolicyAlgorithm]] = {"crossq": CrossQ, "sac": SAC}
 
 
 @dataclass(frozen=True)
@@ -50,8 +49,9 @@ def build_model(config: RunConfig, env: Monitor, tensorboard_dir: Path) -> OffPo
     """A fresh SBX model with the config's algorithm, networks and replay buffer."""
     a = config.algo
     held = a.exploration_hold_steps > 1
+    lr = scheduled_lr_kwargs(a)
     kwargs: dict[str, Any] = {
-        "learning_rate": a.learning_rate,
+        "learning_rate": lr["learning_rate"],
         "buffer_size": a.buffer_size,
         "learning_starts": a.learning_starts,
         "batch_size": a.batch_size,
@@ -67,6 +67,7 @@ def build_model(config: RunConfig, env: Monitor, tensorboard_dir: Path) -> OffPo
         "use_sde_at_warmup": held,
         "policy_kwargs": {
             "net_arch": {"pi": list(config.networks.actor_units), "qf": list(config.networks.critic_units)},
+            **lr.get("policy_kwargs", {}),
         },
         "seed": a.seed,
         "tensorboard_log": str(tensorboard_dir),
@@ -83,7 +84,7 @@ def build_model(config: RunConfig, env: Monitor, tensorboard_dir: Path) -> OffPo
                 config.env.distance_threshold_m if config.her.relabelled_success_terminates else None
             ),
         }
-    return ALGORITHMS[a.algorithm]("MultiInputPolicy", env, **kwargs)
+    return algorithm_class(a)("MultiInputPolicy", env, **kwargs)
 
 
 def train(
@@ -126,7 +127,7 @@ def train(
     # 3. The model: fresh, or restored with its replay buffer.
     log = EpisodeLog(run_dir / CSV_NAME, config.log.window_episodes, config.log.log_every_episodes)
     tensorboard_dir = run_dir / TENSORBOARD
-    algorithm = ALGORITHMS[config.algo.algorithm]
+    algorithm = algorithm_class(config.algo)
     if checkpoint is None:
         model = build_model(config, env, tensorboard_dir)
         # Resuming a run killed before its first checkpoint starts again from step 0: its CSV
