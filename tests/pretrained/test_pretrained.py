@@ -40,7 +40,7 @@ def test_it_drives_to_unseen_goals():
         env.close()
     final = np.array([e.distance[-1] for e in episodes])
     start = np.array([e.distance[0] for e in episodes])
-    # The shipped policy scores 89 % on the 100 unseen goals (docs/results.md); random actions
+    # The shipped policy scores 97 % on the 100 unseen goals (docs/results.md); random actions
     # never reach these goals and end about where they start.
     assert sum(succeeded(e) for e in episodes) >= 5
     assert np.median(final) < 0.25 * np.median(start)

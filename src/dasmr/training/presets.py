@@ -34,7 +34,7 @@ def paper() -> RunConfig:
 
 
 def fast() -> RunConfig:
-    """The paper's method on a 2-core CPU budget: 400,000 steps at half an update per step.
+    """The paper's method on a 2-core CPU budget: 500,000 steps at half an update per step.
 
     Changes to :func:`paper`, each measured in docs/training.md's lever study:
 
@@ -47,11 +47,13 @@ def fast() -> RunConfig:
       steps per second of one update per step, so more of the budget goes to experience.
     * an actor update at every critic update (policy_delay 1, SBX's default is 3): with half the
       critic updates the actor would otherwise get a sixth of an update per step.
-    * 400,000 steps instead of 300,000; the run keeps its best validated actor (best_model.zip).
+    * 500,000 steps instead of 300,000; the run keeps its best validated actor (best_model.zip).
+      Four seeds trained on from 400k to 500k gained 9-10 points on average (docs/training.md,
+      rows 37 and 39-41).
     """
     return RunConfig(
         algo=AlgoConfig(
-            total_timesteps=400_000, gamma=0.995, train_freq=16, gradient_steps=8, policy_delay=1
+            total_timesteps=500_000, gamma=0.995, train_freq=16, gradient_steps=8, policy_delay=1
         ),
         her=HerConfig(relabelled_success_terminates=True),
         networks=NetworkConfig(critic_units=(256, 256)),
