@@ -271,3 +271,11 @@ def test_learning_rate_anneals_in_crossq_and_across_a_resume(tmp_path):
     end = load_run_model(run_dir)
     assert _step_sizes(end) == pytest.approx((3e-5, 3e-5), rel=1e-5)
     assert np.isfinite(end.predict(observations(1)[0], deterministic=True)[0]).all()
+
+
+def test_sac_runs_anneal_with_sbx_own_schedule(tmp_path):
+    overrides = ["algo.algorithm=sac", "algo.total_timesteps=400", "algo.learning_rate_final=3e-5"]
+    run_dir = tmp_path / "run"
+    train(apply_overrides(smoke(), overrides), run_dir, progress=False)
+    model = load_run_model(run_dir)
+    assert _step_sizes(model) == pytest.approx((3e-5, 3e-5), rel=1e-5)  # started at 3e-4
