@@ -12,7 +12,8 @@ from stable_baselines3.common.utils import LinearSchedule
 from dasmr.training.config import AlgoConfig
 
 ALGORITHMS: dict[str, type[OffPolicyAlgorithm]] = {"crossq": CrossQ, "sac": SAC}
-"""``algo.algorithm`` -> the SBX class of a run with a constant learning rate."""
+"""``algo.algorithm`` -> its SBX class: what a constant-rate run trains with, and what loads any
+model of that algorithm for inference (a :class:`ScheduledCrossQ` zip loads as plain CrossQ)."""
 
 CROSSQ_ADAM_B1 = 0.5
 """The Adam b1 SBX's CrossQ policy picks for itself (the CrossQ paper's); kept when its optimiser
