@@ -126,6 +126,7 @@ def test_render_writes_a_gif(smoke_run, tmp_path):
         (["render", "{run}", "--goal", "0", "1", "--out", "x.avi"], ".gif or .mp4"),
         (["plot", "trajectories", "{missing}"], "no episode_"),
         (["train", "--resume", "{missing}"], "not a dasmr run directory"),
+        (["train", "--resume", "{run}", "--set", "algo.gamma=0.9"], "a resumed run can change only"),
         (["evaluate", "--policy", "{missing}"], "no exported policy"),
         (["train", "--preset", "smoke", "--total-steps", "900"], "--total-steps extends"),
         (["render", "--goal", "0", "1"], "exactly one of RUN_DIR"),

@@ -17,8 +17,6 @@ def _train(args: argparse.Namespace) -> int:
     from dasmr.training.train import device_summary, train
 
     if args.resume is not None:
-        if args.set:
-            raise ValueError("--set cannot change a resumed run: its config.json is kept as it is")
         run_dir = Path(args.resume)
         config = None
     else:
@@ -36,6 +34,7 @@ def _train(args: argparse.Namespace) -> int:
         force=args.force,
         progress=not args.no_progress,
         total_timesteps=args.total_steps,
+        overrides=args.set if args.resume is not None else (),
     )
     state = "finished" if result.finished else f"stopped by {result.stop_reason}"
     print(
@@ -219,7 +218,8 @@ def build_parser() -> argparse.ArgumentParser:
         default=[],
         metavar="SECTION.FIELD=VALUE",
         help="override a config field, e.g. --set algo.total_timesteps=50000 "
-        "--set networks.critic_units=[512,512] (repeatable)",
+        "--set networks.critic_units=[512,512] (repeatable); with --resume only the learning-rate "
+        "schedule: algo.learning_rate_final, algo.learning_rate_anneal_start_steps",
     )
     t.add_argument("--run-dir", help="where the run goes (default: runs/<preset>-s<seed>)")
     t.add_argument("--resume", metavar="RUN_DIR", help="continue a run from its newest checkpoint")

@@ -97,6 +97,9 @@ def test_overrides_are_typed():
         ('algo.target_entropy="low"', "target_entropy must be 'auto' or a number"),
         ("algo.learning_rate_final=0", "learning_rate_final must be positive"),
         ("algo.learning_rate_final=fast", "learning_rate_final must be a number"),
+        ("algo.learning_rate_anneal_start_steps=1000", "needs algo.learning_rate_final"),
+        ("algo.learning_rate_anneal_start_steps=-1", "anneal_start_steps must be an integer in"),
+        ("algo.learning_rate_anneal_start_steps=300000", "anneal_start_steps must be an integer in"),
     ],
 )
 def test_bad_overrides_name_the_field(override, message):

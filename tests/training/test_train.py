@@ -273,6 +273,69 @@ def test_learning_rate_anneals_in_crossq_and_across_a_resume(tmp_path):
     assert np.isfinite(end.predict(observations(1)[0], deterministic=True)[0]).all()
 
 
+def test_linear_anneal_holds_then_falls_to_the_final_rate():
+    from dasmr.training.algorithms import LinearAnneal, learning_rate_schedule
+
+    late = LinearAnneal(3e-4, 3e-5, start_fraction=0.8)
+    assert [late(p) for p in (1.0, 0.5, 0.2)] == [3e-4, 3e-4, 3e-4]  # progress remaining
+    assert late(0.1) == pytest.approx(1.65e-4) and late(0.0) == pytest.approx(3e-5)
+    algo = AlgoConfig(total_timesteps=500, learning_rate_final=3e-5, learning_rate_anneal_start_steps=400)
+    assert learning_rate_schedule(algo) == late
+    assert learning_rate_schedule(AlgoConfig()) == 3e-4
+
+
+def test_a_constant_rate_run_anneals_when_resumed_with_a_schedule(tmp_path):
+    """A finished plain-CrossQ run trained on with an anneal: its Adam moments carry over."""
+    import jax
+
+    from dasmr.training.algorithms import ScheduledCrossQ
+
+    run_dir = tmp_path / "run"
+    train(apply_overrides(smoke(), ["algo.total_timesteps=400"]), run_dir, progress=False)
+    before = load_run_model(run_dir)
+    config_before = (run_dir / "config.json").read_text()
+    with pytest.raises(ValueError, match="can change only algo"):
+        train(None, run_dir, resume=True, progress=False, total_timesteps=800, overrides=["algo.gamma=0.9"])
+    with pytest.raises(ValueError, match="learning_rate_anneal_start_steps must be an integer in"):
+        train(
+            None,
+            run_dir,
+            resume=True,
+            progress=False,
+            overrides=["algo.learning_rate_final=3e-5", "algo.learning_rate_anneal_start_steps=400"],
+        )  # total 400
+    assert (run_dir / "config.json").read_text() == config_before  # refused before writing
+    assert (run_dir / "model.zip").is_file()
+
+    schedule = ["algo.learning_rate_final=3e-5", "algo.learning_rate_anneal_start_steps=400"]
+    checkpoint = latest_checkpoint(run_dir)
+    no_buffer = {"replay_buffer_class": None, "replay_buffer_kwargs": {}, "buffer_size": 1}
+    loaded = ScheduledCrossQ.load(checkpoint.model_path, custom_objects=no_buffer)
+    plain = load_model(checkpoint.model_path, "crossq").policy.actor_state.opt_state
+    wrapped = loaded.policy.actor_state.opt_state
+    assert not hasattr(plain, "hyperparams") and hasattr(wrapped, "hyperparams")
+    for a, b in zip(jax.tree.leaves(plain), jax.tree.leaves(wrapped.inner_state), strict=True):
+        assert np.array_equal(a, b)  # moments and step count, unchanged
+
+    result = train(None, run_dir, resume=True, progress=False, total_timesteps=800, overrides=schedule)
+    assert result.finished and result.steps == 800
+    resumed = load_run_config(run_dir).algo
+    assert (resumed.learning_rate_final, resumed.learning_rate_anneal_start_steps) == (3e-5, 400)
+    mid = load_model(list_checkpoints(run_dir)[-2].model_path, "crossq")  # at 600: halfway down
+    assert _step_sizes(mid) == pytest.approx((1.65e-4, 1.65e-4), rel=1e-5)
+    assert _step_sizes(load_run_model(run_dir)) == pytest.approx((3e-5, 3e-5), rel=1e-5)
+    assert before.num_timesteps == 400 and (run_dir / "model_step_400.zip").is_file()
+    with pytest.raises(ValueError, match="cannot be switched back to a constant"):
+        train(
+            None,
+            run_dir,
+            resume=True,
+            progress=False,
+            total_timesteps=900,
+            overrides=["algo.learning_rate_final=null", "algo.learning_rate_anneal_start_steps=0"],
+        )
+
+
 def test_sac_runs_anneal_with_sbx_own_schedule(tmp_path):
     overrides = ["algo.algorithm=sac", "algo.total_timesteps=400", "algo.learning_rate_final=3e-5"]
     run_dir = tmp_path / "run"

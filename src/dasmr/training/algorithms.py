@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import optax
 from sbx import SAC, CrossQ
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
-from stable_baselines3.common.utils import LinearSchedule
 
 from dasmr.training.config import AlgoConfig
 
@@ -20,6 +20,48 @@ CROSSQ_ADAM_B1 = 0.5
 is rebuilt with an injectable step size."""
 
 
+@dataclass(frozen=True)
+class LinearAnneal:
+    """An SB3 learning-rate schedule: ``initial`` until ``start_fraction`` of the run is done,
+    then linear to ``final`` at its end. Called, as SB3 does, with the progress remaining (1 at
+    the start, 0 at the end)."""
+
+    initial: float
+    """Step size before the anneal."""
+    final: float
+    """Step size at the run's last step."""
+    start_fraction: float
+    """Share of the run's steps done when the anneal begins, in [0, 1)."""
+
+    def __call__(self, progress_remaining: float) -> float:
+        done = 1.0 - progress_remaining
+        if done <= self.start_fraction:
+            return self.initial
+        return self.initial + (self.final - self.initial) * (done - self.start_fraction) / (
+            1.0 - self.start_fraction
+        )
+
+
+def learning_rate_schedule(algo: AlgoConfig) -> float | LinearAnneal:
+    """The config's learning rate as SBX takes it: the constant ``learning_rate``, or its anneal
+    to ``learning_rate_final`` from ``learning_rate_anneal_start_steps`` to the run's end."""
+    if algo.learning_rate_final is None:
+        return algo.learning_rate
+    return LinearAnneal(
+        algo.learning_rate,
+        algo.learning_rate_final,
+        algo.learning_rate_anneal_start_steps / algo.total_timesteps,
+    )
+
+
+def _injectable_adam() -> dict[str, Any]:
+    """Policy kwargs of an Adam whose step size lives in its state (SBX CrossQ's b1 kept)."""
+    return {
+        "optimizer_class": optax.inject_hyperparams(optax.adam),
+        "optimizer_kwargs": {"b1": CROSSQ_ADAM_B1},
+    }
+
+
 class ScheduledCrossQ(CrossQ):
     """SBX's CrossQ whose actor and critic step sizes follow ``learning_rate`` when it is a
     schedule.
@@ -27,7 +69,28 @@ class ScheduledCrossQ(CrossQ):
     SBX 0.28's CrossQ builds its Adam optimisers at ``lr_schedule(1)`` and never changes them,
     where its SAC applies the schedule before every update phase; this applies SAC's rule. Its
     optimisers must hold the step size in their state: build it with :func:`scheduled_lr_kwargs`.
+    It also loads checkpoints of plain CrossQ runs (a constant-rate run given a schedule when
+    resumed), wrapping their Adam states: moments and step count carry over.
     """
+
+    @classmethod
+    def load(cls, *args: Any, **kwargs: Any) -> ScheduledCrossQ:  # type: ignore[override]
+        """SB3's ``load``, with the optimisers made injectable where the checkpoint's are not."""
+        model = super().load(*args, **kwargs)
+        model._inject_step_sizes()
+        return model
+
+    def _inject_step_sizes(self) -> None:
+        adam = _injectable_adam()
+        for name in ("actor_state", "qf_state"):
+            state = getattr(self.policy, name)
+            if hasattr(state.opt_state, "hyperparams"):
+                continue
+            tx = adam["optimizer_class"](learning_rate=self.lr_schedule(1.0), **adam["optimizer_kwargs"])
+            # inject_hyperparams(adam) wraps the very state optax.adam keeps, so it slots in.
+            opt_state = tx.init(state.params)._replace(inner_state=state.opt_state)
+            setattr(self.policy, name, state.replace(tx=tx, opt_state=opt_state))
+            self.policy_kwargs = {**self.policy_kwargs, **adam}  # what its saves record
 
     def train(self, gradient_steps: int, batch_size: int) -> None:
         self._update_learning_rate(
@@ -45,17 +108,10 @@ def algorithm_class(algo: AlgoConfig) -> type[OffPolicyAlgorithm]:
 
 
 def scheduled_lr_kwargs(algo: AlgoConfig) -> dict[str, Any]:
-    """Constructor arguments for the config's learning rate: the constant ``learning_rate``, or a
-    linear anneal from it to ``learning_rate_final`` over the run, with the injectable Adam that
-    :class:`ScheduledCrossQ` needs (SBX's SAC injects its own)."""
-    if algo.learning_rate_final is None:
-        return {"learning_rate": algo.learning_rate}
-    kwargs: dict[str, Any] = {
-        "learning_rate": LinearSchedule(algo.learning_rate, algo.learning_rate_final, end_fraction=1.0)
-    }
-    if algo.algorithm == "crossq":
-        kwargs["policy_kwargs"] = {
-            "optimizer_class": optax.inject_hyperparams(optax.adam),
-            "optimizer_kwargs": {"b1": CROSSQ_ADAM_B1},
-        }
+    """Constructor arguments for the config's learning rate (:func:`learning_rate_schedule`),
+    with the injectable Adam that :class:`ScheduledCrossQ` needs when it anneals (SBX's SAC
+    injects its own)."""
+    kwargs: dict[str, Any] = {"learning_rate": learning_rate_schedule(algo)}
+    if algo.algorithm == "crossq" and algo.learning_rate_final is not None:
+        kwargs["policy_kwargs"] = _injectable_adam()
     return kwargs

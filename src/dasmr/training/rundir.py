@@ -12,7 +12,7 @@ from importlib import metadata
 from pathlib import Path
 
 from dasmr.configio import read_json, write_json
-from dasmr.training.config import RunConfig
+from dasmr.training.config import RunConfig, apply_overrides
 
 CONFIG = "config.json"
 VERSIONS = "versions.json"
@@ -58,22 +58,49 @@ def load_run_config(run_dir: Path) -> RunConfig:
     return read_json(path, RunConfig)
 
 
-def extend_run(run_dir: Path, config: RunConfig, step: int, total_timesteps: int) -> RunConfig:
-    """``config`` with a new ``algo.total_timesteps``, written to the run's config.json.
+RESUME_SETTINGS = ("algo.learning_rate_final", "algo.learning_rate_anneal_start_steps")
+"""The config fields a resumed run may change (``dasmr train --resume RUN --set ...``): the
+learning-rate schedule. Anything else would make the checkpoint's buffer, networks or counters
+those of another run."""
 
-    The new total must lie beyond the checkpoint the run resumes from; nothing else changes, so
-    the run stays one run (one config, one CSV, one buffer). A finished run's final model is
-    kept as ``model_step_<old total>.zip``, so that the run's model is never a stale one."""
-    if total_timesteps <= step:
+
+def resume_config(
+    run_dir: Path, config: RunConfig, step: int, total_timesteps: int | None, overrides: list[str]
+) -> RunConfig:
+    """``config`` with a new ``algo.total_timesteps`` and learning-rate schedule, written to the
+    run's config.json.
+
+    A new total must lie beyond the checkpoint the run resumes from; ``overrides`` may only set
+    :data:`RESUME_SETTINGS`, so the run stays one run (one config, one CSV, one buffer). Everything
+    is checked before anything is written. A finished run given a new total keeps its final model
+    as ``model_step_<old total>.zip``, so that the run's model is never a stale one."""
+    for item in overrides:
+        name = item.partition("=")[0]
+        if name not in RESUME_SETTINGS:
+            raise ValueError(
+                f"--set {item!r}: a resumed run can change only {', '.join(RESUME_SETTINGS)} "
+                "(the learning-rate schedule); start a new run to change anything else"
+            )
+    new = config
+    if total_timesteps is not None:
+        if total_timesteps <= step:
+            raise ValueError(
+                f"{run_dir} resumes from step {step}: a new total must be larger, got {total_timesteps}"
+            )
+        new = replace(config, algo=replace(config.algo, total_timesteps=total_timesteps))
+    new = apply_overrides(new, overrides)  # validated against the new total
+    if config.algo.learning_rate_final is not None and new.algo.learning_rate_final is None:
         raise ValueError(
-            f"{run_dir} resumes from step {step}: a new total must be larger, got {total_timesteps}"
+            f"{run_dir} anneals its learning rate: it cannot be switched back to a constant one "
+            f"(set algo.learning_rate_final={config.algo.learning_rate} to hold the rate)"
         )
+    if new == config:
+        return config
     final = run_dir / FINAL_MODEL
-    if final.is_file():
+    if new.algo.total_timesteps != config.algo.total_timesteps and final.is_file():
         os.replace(final, run_dir / f"model_step_{config.algo.total_timesteps}.zip")
-    extended = replace(config, algo=replace(config.algo, total_timesteps=total_timesteps))
-    write_json(run_dir / CONFIG, extended)
-    return extended
+    write_json(run_dir / CONFIG, new)
+    return new
 
 
 def provenance() -> dict[str, object]:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -15,13 +16,13 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from dasmr.envs.config import EnvConfig
 from dasmr.envs.dasmr_env import DASMRGoalEnv
-from dasmr.training.algorithms import algorithm_class, scheduled_lr_kwargs
+from dasmr.training.algorithms import algorithm_class, learning_rate_schedule, scheduled_lr_kwargs
 from dasmr.training.callbacks import Checkpointer, EpisodeLogger, ProgressBar, StopOnSignal, Validator
 from dasmr.training.checkpoint import latest_checkpoint
 from dasmr.training.config import RunConfig, auto_or_number
 from dasmr.training.her_buffer import SafetyHerReplayBuffer
 from dasmr.training.monitor import CSV_NAME, EpisodeLog
-from dasmr.training.rundir import FINAL_MODEL, TENSORBOARD, create_run_dir, extend_run, load_run_config
+from dasmr.training.rundir import FINAL_MODEL, TENSORBOARD, create_run_dir, load_run_config, resume_config
 
 GOAL_SLOT = (2, 4)
 """Where X_d sits in the env's 16-number observation (see DASMRGoalEnv's observation table)."""
@@ -95,6 +96,7 @@ def train(
     force: bool = False,
     progress: bool = True,
     total_timesteps: int | None = None,
+    overrides: Sequence[str] = (),
 ) -> TrainResult:
     """Train (or continue training) a policy into ``run_dir``.
 
@@ -102,7 +104,9 @@ def train(
     ``resume``: the run's own config.json is used (``config`` must be None) and training
     continues from the newest complete checkpoint, with step counter, replay buffer and the
     progress CSV continuing where the checkpoint left them. With ``total_timesteps`` a resumed
-    run (finished or not) trains on to that many steps; config.json records the new total.
+    run (finished or not) trains on to that many steps; ``overrides`` (``section.field=value``)
+    may change its learning-rate schedule (:data:`~dasmr.training.rundir.RESUME_SETTINGS`);
+    config.json records both.
     """
     # 1. The run directory and the resolved config.
     run_dir = Path(run_dir)
@@ -111,13 +115,15 @@ def train(
             raise ValueError("resume continues a run with its own config.json: pass no config")
         config = load_run_config(run_dir)
         checkpoint = latest_checkpoint(run_dir)
-        if total_timesteps is not None:
-            config = extend_run(run_dir, config, checkpoint.step if checkpoint else 0, total_timesteps)
+        step = checkpoint.step if checkpoint else 0
+        config = resume_config(run_dir, config, step, total_timesteps, list(overrides))
     else:
         if config is None:
             raise ValueError("a new run needs a config")
-        if total_timesteps is not None:
-            raise ValueError("total_timesteps extends a resumed run; set algo.total_timesteps for a new one")
+        if total_timesteps is not None or overrides:
+            raise ValueError(
+                "total_timesteps and overrides change a resumed run; give a new run its whole config"
+            )
         create_run_dir(run_dir, config, force)
         checkpoint = None
 
@@ -134,7 +140,14 @@ def train(
         # rows have no checkpoint to continue from and would be duplicated.
         (run_dir / CSV_NAME).unlink(missing_ok=True)
     else:
-        model = algorithm.load(checkpoint.model_path, env=env, tensorboard_log=str(tensorboard_dir))
+        # The schedule comes from the config, not the checkpoint: the total or the anneal may
+        # have changed since it was saved.
+        model = algorithm.load(
+            checkpoint.model_path,
+            env=env,
+            tensorboard_log=str(tensorboard_dir),
+            custom_objects={"learning_rate": learning_rate_schedule(config.algo)},
+        )
         with warnings.catch_warnings():
             # A resumed run always starts a new episode, so closing the checkpoint's unfinished
             # one is right; SB3's warning is about continuing that episode, which never happens.
