@@ -37,6 +37,8 @@ def test_fast_keeps_the_papers_task_reward_and_method():
     assert f.algo.gradient_steps / f.algo.train_freq == 0.5  # half an update per env step
     assert f.algo.policy_delay == 1  # ... and an actor update at each of them
     assert f.validation.every_steps > 0  # the best validated actor is kept
+    assert (f.algo.learning_rate, f.algo.learning_rate_final) == (3e-4, 3e-5)  # annealed ...
+    assert f.algo.learning_rate_anneal_start_fraction == 0.8  # ... over the last 100k steps
     assert f.networks.actor_units == p.networks.actor_units
 
 
@@ -44,6 +46,7 @@ def test_baseline_fast_is_the_baseline_on_the_fast_budget():
     bf, b, f = preset("baseline-fast"), preset("baseline"), preset("fast")
     assert bf.env == b.env and bf.her == b.her and bf.algo.algorithm == "sac"
     assert bf.networks == f.networks and bf.algo.total_timesteps == f.algo.total_timesteps
+    assert bf.algo.learning_rate_final is None  # SAC's constant step size, as the baseline's
 
 
 @pytest.mark.parametrize("name", sorted(PRESETS))
@@ -97,9 +100,9 @@ def test_overrides_are_typed():
         ('algo.target_entropy="low"', "target_entropy must be 'auto' or a number"),
         ("algo.learning_rate_final=0", "learning_rate_final must be positive"),
         ("algo.learning_rate_final=fast", "learning_rate_final must be a number"),
-        ("algo.learning_rate_anneal_start_steps=1000", "needs algo.learning_rate_final"),
-        ("algo.learning_rate_anneal_start_steps=-1", "anneal_start_steps must be an integer in"),
-        ("algo.learning_rate_anneal_start_steps=300000", "anneal_start_steps must be an integer in"),
+        ("algo.learning_rate_anneal_start_fraction=0.5", "needs algo.learning_rate_final"),
+        ("algo.learning_rate_anneal_start_fraction=-1", "anneal_start_fraction must lie in"),
+        ("algo.learning_rate_anneal_start_fraction=1", "anneal_start_fraction must lie in"),
     ],
 )
 def test_bad_overrides_name_the_field(override, message):

@@ -279,7 +279,7 @@ def test_linear_anneal_holds_then_falls_to_the_final_rate():
     late = LinearAnneal(3e-4, 3e-5, start_fraction=0.8)
     assert [late(p) for p in (1.0, 0.5, 0.2)] == [3e-4, 3e-4, 3e-4]  # progress remaining
     assert late(0.1) == pytest.approx(1.65e-4) and late(0.0) == pytest.approx(3e-5)
-    algo = AlgoConfig(total_timesteps=500, learning_rate_final=3e-5, learning_rate_anneal_start_steps=400)
+    algo = AlgoConfig(total_timesteps=500, learning_rate_final=3e-5, learning_rate_anneal_start_fraction=0.8)
     assert learning_rate_schedule(algo) == late
     assert learning_rate_schedule(AlgoConfig()) == 3e-4
 
@@ -296,18 +296,18 @@ def test_a_constant_rate_run_anneals_when_resumed_with_a_schedule(tmp_path):
     config_before = (run_dir / "config.json").read_text()
     with pytest.raises(ValueError, match="can change only algo"):
         train(None, run_dir, resume=True, progress=False, total_timesteps=800, overrides=["algo.gamma=0.9"])
-    with pytest.raises(ValueError, match="learning_rate_anneal_start_steps must be an integer in"):
+    with pytest.raises(ValueError, match="learning_rate_anneal_start_fraction must lie in"):
         train(
             None,
             run_dir,
             resume=True,
             progress=False,
-            overrides=["algo.learning_rate_final=3e-5", "algo.learning_rate_anneal_start_steps=400"],
-        )  # total 400
+            overrides=["algo.learning_rate_final=3e-5", "algo.learning_rate_anneal_start_fraction=1"],
+        )
     assert (run_dir / "config.json").read_text() == config_before  # refused before writing
     assert (run_dir / "model.zip").is_file()
 
-    schedule = ["algo.learning_rate_final=3e-5", "algo.learning_rate_anneal_start_steps=400"]
+    schedule = ["algo.learning_rate_final=3e-5", "algo.learning_rate_anneal_start_fraction=0.5"]
     checkpoint = latest_checkpoint(run_dir)
     no_buffer = {"replay_buffer_class": None, "replay_buffer_kwargs": {}, "buffer_size": 1}
     loaded = ScheduledCrossQ.load(checkpoint.model_path, custom_objects=no_buffer)
@@ -320,7 +320,7 @@ def test_a_constant_rate_run_anneals_when_resumed_with_a_schedule(tmp_path):
     result = train(None, run_dir, resume=True, progress=False, total_timesteps=800, overrides=schedule)
     assert result.finished and result.steps == 800
     resumed = load_run_config(run_dir).algo
-    assert (resumed.learning_rate_final, resumed.learning_rate_anneal_start_steps) == (3e-5, 400)
+    assert (resumed.learning_rate_final, resumed.learning_rate_anneal_start_fraction) == (3e-5, 0.5)
     mid = load_model(list_checkpoints(run_dir)[-2].model_path, "crossq")  # at 600: halfway down
     assert _step_sizes(mid) == pytest.approx((1.65e-4, 1.65e-4), rel=1e-5)
     assert _step_sizes(load_run_model(run_dir)) == pytest.approx((3e-5, 3e-5), rel=1e-5)
@@ -332,7 +332,7 @@ def test_a_constant_rate_run_anneals_when_resumed_with_a_schedule(tmp_path):
             resume=True,
             progress=False,
             total_timesteps=900,
-            overrides=["algo.learning_rate_final=null", "algo.learning_rate_anneal_start_steps=0"],
+            overrides=["algo.learning_rate_final=null", "algo.learning_rate_anneal_start_fraction=0"],
         )
 
 

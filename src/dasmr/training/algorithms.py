@@ -44,14 +44,11 @@ class LinearAnneal:
 
 def learning_rate_schedule(algo: AlgoConfig) -> float | LinearAnneal:
     """The config's learning rate as SBX takes it: the constant ``learning_rate``, or its anneal
-    to ``learning_rate_final`` from ``learning_rate_anneal_start_steps`` to the run's end."""
+    to ``learning_rate_final`` from ``learning_rate_anneal_start_fraction`` of the run to its end."""
     if algo.learning_rate_final is None:
         return algo.learning_rate
-    return LinearAnneal(
-        algo.learning_rate,
-        algo.learning_rate_final,
-        algo.learning_rate_anneal_start_steps / algo.total_timesteps,
-    )
+    start = algo.learning_rate_anneal_start_fraction
+    return LinearAnneal(algo.learning_rate, algo.learning_rate_final, start)
 
 
 def _injectable_adam() -> dict[str, Any]:

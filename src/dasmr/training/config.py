@@ -60,13 +60,13 @@ class AlgoConfig:
     learning_rate: float = 3e-4
     """Adam step size of actor and critic (Table I: alpha_A = alpha_C = 3e-4)."""
     learning_rate_final: float | None = None
-    """Step size at the run's last step, annealed linearly from ``learning_rate`` from
-    ``learning_rate_anneal_start_steps`` to ``total_timesteps`` (the new total after
+    """Step size at the run's last step, annealed linearly from ``learning_rate`` over the
+    last ``1 - learning_rate_anneal_start_fraction`` of ``total_timesteps`` (the new total after
     ``--total-steps``); None keeps ``learning_rate`` throughout (Table I). The entropy
     coefficient's optimiser keeps ``learning_rate``."""
-    learning_rate_anneal_start_steps: int = 0
-    """[env steps] Where the anneal to ``learning_rate_final`` begins; the step size is
-    ``learning_rate`` before it. 0: the anneal spans the whole run."""
+    learning_rate_anneal_start_fraction: float = 0.0
+    """[share of ``total_timesteps``, 0 to 1) Where the anneal to ``learning_rate_final``
+    begins; the step size is ``learning_rate`` before it. 0: the anneal spans the whole run."""
     buffer_size: int = 1_000_000
     """Replay buffer capacity in transitions."""
     batch_size: int = 256
@@ -185,15 +185,14 @@ def validate(config: RunConfig) -> None:
     final = a.learning_rate_final
     if final is not None and not (math.isfinite(final) and final > 0):
         raise ValueError(f"algo.learning_rate_final must be positive (or null: constant), got {final}")
-    start = a.learning_rate_anneal_start_steps
-    if isinstance(start, bool) or not isinstance(start, int) or not 0 <= start < a.total_timesteps:
+    start = a.learning_rate_anneal_start_fraction
+    if not (math.isfinite(start) and 0.0 <= start < 1.0):
         raise ValueError(
-            f"algo.learning_rate_anneal_start_steps must be an integer in [0, algo.total_timesteps = "
-            f"{a.total_timesteps}), got {start!r}"
+            f"algo.learning_rate_anneal_start_fraction must lie in [0, 1) (a share of the run), got {start}"
         )
     if start and final is None:
         raise ValueError(
-            "algo.learning_rate_anneal_start_steps needs algo.learning_rate_final (the rate it anneals to)"
+            "algo.learning_rate_anneal_start_fraction needs algo.learning_rate_final (the rate it anneals to)"
         )
     if not 0.0 < a.gamma <= 1.0:
         raise ValueError(f"algo.gamma must lie in (0, 1], got {a.gamma}")

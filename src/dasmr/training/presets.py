@@ -50,10 +50,19 @@ def fast() -> RunConfig:
     * 500,000 steps instead of 300,000; the run keeps its best validated actor (best_model.zip).
       Four seeds trained on from 400k to 500k gained 9-10 points on average (docs/training.md,
       rows 37 and 39-41).
+    * the step size annealed linearly from 3e-4 to 3e-5 over the last fifth of the run (400k to
+      500k): the same best validated actors on average, and final models as good as them (+6
+      points over the constant rate's final models, the weak seed +28 / +32; rows 43-46).
     """
     return RunConfig(
         algo=AlgoConfig(
-            total_timesteps=500_000, gamma=0.995, train_freq=16, gradient_steps=8, policy_delay=1
+            total_timesteps=500_000,
+            gamma=0.995,
+            train_freq=16,
+            gradient_steps=8,
+            policy_delay=1,
+            learning_rate_final=3e-5,
+            learning_rate_anneal_start_fraction=0.8,
         ),
         her=HerConfig(relabelled_success_terminates=True),
         networks=NetworkConfig(critic_units=(256, 256)),
@@ -86,6 +95,7 @@ def baseline_fast() -> RunConfig:
     base, budget = baseline(), fast()
     return replace(
         base,
+        # The budget, not fast's tuning: the baseline keeps SAC's constant step size.
         algo=replace(base.algo, total_timesteps=budget.algo.total_timesteps),
         networks=budget.networks,
     )

@@ -58,7 +58,7 @@ def load_run_config(run_dir: Path) -> RunConfig:
     return read_json(path, RunConfig)
 
 
-RESUME_SETTINGS = ("algo.learning_rate_final", "algo.learning_rate_anneal_start_steps")
+RESUME_SETTINGS = ("algo.learning_rate_final", "algo.learning_rate_anneal_start_fraction")
 """The config fields a resumed run may change (``dasmr train --resume RUN --set ...``): the
 learning-rate schedule. Anything else would make the checkpoint's buffer, networks or counters
 those of another run."""
