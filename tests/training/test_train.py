@@ -1,6 +1,7 @@
 """End-to-end training: smoke preset, save/load, determinism, kill-and-resume, a learning test."""
 
 import csv
+import functools
 import os
 import pickle
 import signal
@@ -289,35 +290,30 @@ def test_a_constant_rate_run_anneals_when_resumed_with_a_schedule(tmp_path):
     import jax
 
     from dasmr.training.algorithms import ScheduledCrossQ
+    from dasmr.training.loading import NO_BUFFER
 
     run_dir = tmp_path / "run"
     train(apply_overrides(smoke(), ["algo.total_timesteps=400"]), run_dir, progress=False)
+    resume = functools.partial(train, None, run_dir, resume=True, progress=False)
     before = load_run_model(run_dir)
     config_before = (run_dir / "config.json").read_text()
     with pytest.raises(ValueError, match="can change only algo"):
-        train(None, run_dir, resume=True, progress=False, total_timesteps=800, overrides=["algo.gamma=0.9"])
+        resume(total_timesteps=800, overrides=["algo.gamma=0.9"])
     with pytest.raises(ValueError, match="learning_rate_anneal_start_fraction must lie in"):
-        train(
-            None,
-            run_dir,
-            resume=True,
-            progress=False,
-            overrides=["algo.learning_rate_final=3e-5", "algo.learning_rate_anneal_start_fraction=1"],
-        )
+        resume(overrides=["algo.learning_rate_final=3e-5", "algo.learning_rate_anneal_start_fraction=1"])
     assert (run_dir / "config.json").read_text() == config_before  # refused before writing
     assert (run_dir / "model.zip").is_file()
 
     schedule = ["algo.learning_rate_final=3e-5", "algo.learning_rate_anneal_start_fraction=0.5"]
     checkpoint = latest_checkpoint(run_dir)
-    no_buffer = {"replay_buffer_class": None, "replay_buffer_kwargs": {}, "buffer_size": 1}
-    loaded = ScheduledCrossQ.load(checkpoint.model_path, custom_objects=no_buffer)
+    loaded = ScheduledCrossQ.load(checkpoint.model_path, custom_objects=NO_BUFFER)
     plain = load_model(checkpoint.model_path, "crossq").policy.actor_state.opt_state
     wrapped = loaded.policy.actor_state.opt_state
     assert not hasattr(plain, "hyperparams") and hasattr(wrapped, "hyperparams")
     for a, b in zip(jax.tree.leaves(plain), jax.tree.leaves(wrapped.inner_state), strict=True):
         assert np.array_equal(a, b)  # moments and step count, unchanged
 
-    result = train(None, run_dir, resume=True, progress=False, total_timesteps=800, overrides=schedule)
+    result = resume(total_timesteps=800, overrides=schedule)
     assert result.finished and result.steps == 800
     resumed = load_run_config(run_dir).algo
     assert (resumed.learning_rate_final, resumed.learning_rate_anneal_start_fraction) == (3e-5, 0.5)
@@ -326,11 +322,7 @@ def test_a_constant_rate_run_anneals_when_resumed_with_a_schedule(tmp_path):
     assert _step_sizes(load_run_model(run_dir)) == pytest.approx((3e-5, 3e-5), rel=1e-5)
     assert before.num_timesteps == 400 and (run_dir / "model_step_400.zip").is_file()
     with pytest.raises(ValueError, match="cannot be switched back to a constant"):
-        train(
-            None,
-            run_dir,
-            resume=True,
-            progress=False,
+        resume(
             total_timesteps=900,
             overrides=["algo.learning_rate_final=null", "algo.learning_rate_anneal_start_fraction=0"],
         )

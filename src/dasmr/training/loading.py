@@ -10,9 +10,10 @@ from dasmr.training.algorithms import ALGORITHMS
 from dasmr.training.config import Algorithm
 from dasmr.training.rundir import FINAL_MODEL, load_run_config
 
-# Saved HER models would otherwise rebuild their replay buffer (1e6 transitions) on load, and
-# refuse to load without an env to relabel with; inference needs neither.
-_NO_BUFFER = {"replay_buffer_class": None, "replay_buffer_kwargs": {}, "buffer_size": 1}
+NO_BUFFER = {"replay_buffer_class": None, "replay_buffer_kwargs": {}, "buffer_size": 1}
+"""``custom_objects`` for loading a model without its replay buffer: saved HER models would
+otherwise rebuild theirs (1e6 transitions) on load, and refuse to load without an env to relabel
+with; inference needs neither."""
 
 
 def load_model(path: Path, algorithm: Algorithm) -> OffPolicyAlgorithm:
@@ -20,7 +21,7 @@ def load_model(path: Path, algorithm: Algorithm) -> OffPolicyAlgorithm:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no model file at {path}")
-    return ALGORITHMS[algorithm].load(path, custom_objects=_NO_BUFFER, device="cpu")
+    return ALGORITHMS[algorithm].load(path, custom_objects=NO_BUFFER, device="cpu")
 
 
 def load_run_model(run_dir: Path, best: bool = False) -> OffPolicyAlgorithm:
