@@ -260,7 +260,10 @@ def test_learning_rate_anneals_in_crossq_and_across_a_resume(tmp_path):
 
     run_dir = tmp_path / "run"
     train(config, run_dir, progress=False)
-    train(None, run_dir, resume=True, progress=False, total_timesteps=800)  # anneals over 800 now
+    extend = functools.partial(train, None, run_dir, resume=True, progress=False, total_timesteps=800)
+    with pytest.raises(ValueError, match="would raise the step size at step 400"):
+        extend()  # the anneal re-read over 800 steps: refused unless its start is set
+    extend(overrides=["algo.learning_rate_anneal_start_fraction=0"])  # anneals over 800 now
     checkpoints = list_checkpoints(run_dir)
     assert [c.step for c in checkpoints] == [600, 800]
 
@@ -272,17 +275,6 @@ def test_learning_rate_anneals_in_crossq_and_across_a_resume(tmp_path):
     end = load_run_model(run_dir)
     assert _step_sizes(end) == pytest.approx((3e-5, 3e-5), rel=1e-5)
     assert np.isfinite(end.predict(observations(1)[0], deterministic=True)[0]).all()
-
-
-def test_linear_anneal_holds_then_falls_to_the_final_rate():
-    from dasmr.training.algorithms import LinearAnneal, learning_rate_schedule
-
-    late = LinearAnneal(3e-4, 3e-5, start_fraction=0.8)
-    assert [late(p) for p in (1.0, 0.5, 0.2)] == [3e-4, 3e-4, 3e-4]  # progress remaining
-    assert late(0.1) == pytest.approx(1.65e-4) and late(0.0) == pytest.approx(3e-5)
-    algo = AlgoConfig(total_timesteps=500, learning_rate_final=3e-5, learning_rate_anneal_start_fraction=0.8)
-    assert learning_rate_schedule(algo) == late
-    assert learning_rate_schedule(AlgoConfig()) == 3e-4
 
 
 def test_a_constant_rate_run_anneals_when_resumed_with_a_schedule(tmp_path):

@@ -1,8 +1,7 @@
-"""The SBX algorithms runs train with, and the learning-rate schedule SBX's CrossQ lacks."""
+"""The SBX algorithms runs train with, and the CrossQ whose step size can follow a schedule."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
 import optax
@@ -10,6 +9,7 @@ from sbx import SAC, CrossQ
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from dasmr.training.config import AlgoConfig
+from dasmr.training.schedule import learning_rate_schedule
 
 ALGORITHMS: dict[str, type[OffPolicyAlgorithm]] = {"crossq": CrossQ, "sac": SAC}
 """``algo.algorithm`` -> its SBX class: what a constant-rate run trains with, and what loads any
@@ -18,37 +18,6 @@ model of that algorithm for inference (a :class:`ScheduledCrossQ` zip loads as p
 CROSSQ_ADAM_B1 = 0.5
 """The Adam b1 SBX's CrossQ policy picks for itself (the CrossQ paper's); kept when its optimiser
 is rebuilt with an injectable step size."""
-
-
-@dataclass(frozen=True)
-class LinearAnneal:
-    """An SB3 learning-rate schedule: ``initial`` until ``start_fraction`` of the run is done,
-    then linear to ``final`` at its end. Called, as SB3 does, with the progress remaining (1 at
-    the start, 0 at the end)."""
-
-    initial: float
-    """Step size before the anneal."""
-    final: float
-    """Step size at the run's last step."""
-    start_fraction: float
-    """Share of the run's steps done when the anneal begins, in [0, 1)."""
-
-    def __call__(self, progress_remaining: float) -> float:
-        done = 1.0 - progress_remaining
-        if done <= self.start_fraction:
-            return self.initial
-        return self.initial + (self.final - self.initial) * (done - self.start_fraction) / (
-            1.0 - self.start_fraction
-        )
-
-
-def learning_rate_schedule(algo: AlgoConfig) -> float | LinearAnneal:
-    """The config's learning rate as SBX takes it: the constant ``learning_rate``, or its anneal
-    to ``learning_rate_final`` from ``learning_rate_anneal_start_fraction`` of the run to its end."""
-    if algo.learning_rate_final is None:
-        return algo.learning_rate
-    start = algo.learning_rate_anneal_start_fraction
-    return LinearAnneal(algo.learning_rate, algo.learning_rate_final, start)
 
 
 def _injectable_adam() -> dict[str, Any]:

@@ -62,7 +62,8 @@ class AlgoConfig:
     learning_rate_final: float | None = None
     """Step size at the run's last step, annealed linearly from ``learning_rate`` over the
     last ``1 - learning_rate_anneal_start_fraction`` of ``total_timesteps`` (the new total after
-    ``--total-steps``); None keeps ``learning_rate`` throughout (Table I). The entropy
+    ``--total-steps``, which is refused where it would raise the step size again unless the start
+    is set too); None keeps ``learning_rate`` throughout (Table I). The entropy
     coefficient's optimiser keeps ``learning_rate``."""
     learning_rate_anneal_start_fraction: float = 0.0
     """[share of ``total_timesteps``, 0 to 1) Where the anneal to ``learning_rate_final``

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from dasmr.configio import read_json, write_json
 from dasmr.training.config import RunConfig, apply_overrides
+from dasmr.training.schedule import step_size_at
 
 CONFIG = "config.json"
 VERSIONS = "versions.json"
@@ -94,6 +95,7 @@ def resume_config(
             f"{run_dir} anneals its learning rate: it cannot be switched back to a constant one "
             f"(set algo.learning_rate_final={config.algo.learning_rate} to hold the rate)"
         )
+    _check_step_size_kept(run_dir, config, new, step, overrides)
     if new == config:
         return config
     final = run_dir / FINAL_MODEL
@@ -101,6 +103,29 @@ def resume_config(
         os.replace(final, run_dir / f"model_step_{config.algo.total_timesteps}.zip")
     write_json(run_dir / CONFIG, new)
     return new
+
+
+def _check_step_size_kept(
+    run_dir: Path, config: RunConfig, new: RunConfig, step: int, overrides: list[str]
+) -> None:
+    """Refuse a new total that would silently raise an annealing run's step size again.
+
+    The anneal starts at a share of the run, so a longer run moves it later: a run already into
+    (or past) its anneal would jump back up. That is allowed only when the start is set explicitly."""
+    if config.algo.learning_rate_final is None or new.algo.total_timesteps == config.algo.total_timesteps:
+        return
+    if any(item.partition("=")[0] == "algo.learning_rate_anneal_start_fraction" for item in overrides):
+        return
+    before, after = step_size_at(config.algo, step), step_size_at(new.algo, step)
+    if after > before * (1 + 1e-9):
+        here = step / new.algo.total_timesteps
+        raise ValueError(
+            f"{run_dir} anneals its step size over a share of its run: extending it to "
+            f"{new.algo.total_timesteps} steps moves the anneal and would raise the step size at step "
+            f"{step} from {before:.3g} to {after:.3g}. To accept a schedule over the new total, pass "
+            "--set algo.learning_rate_anneal_start_fraction=F explicitly (the anneal then runs from "
+            f"step F x {new.algo.total_timesteps}; F below {here:.4g} starts it before step {step})"
+        )
 
 
 def provenance() -> dict[str, object]:

@@ -16,13 +16,14 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from dasmr.envs.config import EnvConfig
 from dasmr.envs.dasmr_env import DASMRGoalEnv
-from dasmr.training.algorithms import algorithm_class, learning_rate_schedule, scheduled_lr_kwargs
+from dasmr.training.algorithms import algorithm_class, scheduled_lr_kwargs
 from dasmr.training.callbacks import Checkpointer, EpisodeLogger, ProgressBar, StopOnSignal, Validator
 from dasmr.training.checkpoint import latest_checkpoint
 from dasmr.training.config import RunConfig, auto_or_number
 from dasmr.training.her_buffer import SafetyHerReplayBuffer
 from dasmr.training.monitor import CSV_NAME, EpisodeLog
 from dasmr.training.rundir import FINAL_MODEL, TENSORBOARD, create_run_dir, load_run_config, resume_config
+from dasmr.training.schedule import learning_rate_schedule
 
 GOAL_SLOT = (2, 4)
 """Where X_d sits in the env's 16-number observation (see DASMRGoalEnv's observation table)."""

@@ -1,0 +1,49 @@
+"""The learning-rate schedule of a run: SBX's constant rate or a late linear anneal.
+
+Pure Python on the config, so that run-directory code (resume checks, plotting) can read a run's
+step size without importing JAX or SBX."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from dasmr.training.config import AlgoConfig
+
+
+@dataclass(frozen=True)
+class LinearAnneal:
+    """An SB3 learning-rate schedule: ``initial`` until ``start_fraction`` of the run is done,
+    then linear to ``final`` at its end. Called, as SB3 does, with the progress remaining (1 at
+    the start, 0 at the end)."""
+
+    initial: float
+    """Step size before the anneal."""
+    final: float
+    """Step size at the run's last step."""
+    start_fraction: float
+    """Share of the run's steps done when the anneal begins, in [0, 1)."""
+
+    def __call__(self, progress_remaining: float) -> float:
+        done = 1.0 - progress_remaining
+        if done <= self.start_fraction:
+            return self.initial
+        return self.initial + (self.final - self.initial) * (done - self.start_fraction) / (
+            1.0 - self.start_fraction
+        )
+
+
+def learning_rate_schedule(algo: AlgoConfig) -> float | LinearAnneal:
+    """The config's learning rate as SBX takes it: the constant ``learning_rate``, or its anneal
+    to ``learning_rate_final`` from ``learning_rate_anneal_start_fraction`` of the run to its end."""
+    if algo.learning_rate_final is None:
+        return algo.learning_rate
+    start = algo.learning_rate_anneal_start_fraction
+    return LinearAnneal(algo.learning_rate, algo.learning_rate_final, start)
+
+
+def step_size_at(algo: AlgoConfig, step: int) -> float:
+    """The step size the config's schedule gives at environment step ``step`` of its run."""
+    schedule = learning_rate_schedule(algo)
+    if not callable(schedule):
+        return schedule
+    return schedule(1.0 - min(step, algo.total_timesteps) / algo.total_timesteps)

@@ -1,0 +1,24 @@
+"""The learning-rate schedule: SB3's progress convention and the step size at a given step."""
+
+import pytest
+
+from dasmr.training.config import AlgoConfig
+from dasmr.training.schedule import LinearAnneal, learning_rate_schedule, step_size_at
+
+LATE = AlgoConfig(total_timesteps=500, learning_rate_final=3e-5, learning_rate_anneal_start_fraction=0.8)
+
+
+def test_linear_anneal_holds_then_falls_to_the_final_rate():
+    late = LinearAnneal(3e-4, 3e-5, start_fraction=0.8)
+    assert [late(p) for p in (1.0, 0.5, 0.2)] == [3e-4, 3e-4, 3e-4]  # progress remaining
+    assert late(0.1) == pytest.approx(1.65e-4) and late(0.0) == pytest.approx(3e-5)
+    assert learning_rate_schedule(LATE) == late
+    assert learning_rate_schedule(AlgoConfig()) == 3e-4
+
+
+def test_step_size_at_reads_the_schedule_by_environment_step():
+    assert [step_size_at(LATE, s) for s in (0, 400)] == [3e-4, 3e-4]
+    assert step_size_at(LATE, 450) == pytest.approx(1.65e-4)
+    assert step_size_at(LATE, 500) == pytest.approx(3e-5)
+    assert step_size_at(LATE, 900) == pytest.approx(3e-5)  # past the end: the final rate
+    assert step_size_at(AlgoConfig(learning_rate=1e-3), 123) == 1e-3
