@@ -1,5 +1,7 @@
 """The learning-rate schedule: SB3's progress convention and the step size at a given step."""
 
+import pickle
+
 import pytest
 
 from dasmr.training.config import AlgoConfig
@@ -22,3 +24,11 @@ def test_step_size_at_reads_the_schedule_by_environment_step():
     assert step_size_at(LATE, 500) == pytest.approx(3e-5)
     assert step_size_at(LATE, 900) == pytest.approx(3e-5)  # past the end: the final rate
     assert step_size_at(AlgoConfig(learning_rate=1e-3), 123) == 1e-3
+
+
+def test_schedules_pickled_under_the_old_module_still_load():
+    """Model zips saved before session 9 name the schedule ``dasmr.training.algorithms``."""
+    late = LinearAnneal(3e-4, 3e-5, start_fraction=0.8)
+    old = pickle.dumps(late, protocol=0).replace(b"dasmr.training.schedule", b"dasmr.training.algorithms")
+    assert b"dasmr.training.algorithms" in old
+    assert pickle.loads(old) == late

@@ -9,6 +9,9 @@ from sbx import SAC, CrossQ
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from dasmr.training.config import AlgoConfig
+
+# Re-exported: model zips saved before session 9 pickled their schedule under this module.
+from dasmr.training.schedule import LinearAnneal as LinearAnneal
 from dasmr.training.schedule import learning_rate_schedule
 
 ALGORITHMS: dict[str, type[OffPolicyAlgorithm]] = {"crossq": CrossQ, "sac": SAC}
