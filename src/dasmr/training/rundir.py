@@ -73,7 +73,8 @@ def resume_config(
 
     A new total must lie beyond the checkpoint the run resumes from; ``overrides`` may only set
     :data:`RESUME_SETTINGS`, so the run stays one run (one config, one CSV, one buffer). Everything
-    is checked before anything is written. A finished run given a new total keeps its final model
+    is checked before anything is written; a new total that would raise an annealing run's step
+    size again needs its anneal start set too. A finished run given a new total keeps its final model
     as ``model_step_<old total>.zip``, so that the run's model is never a stale one."""
     for item in overrides:
         name = item.partition("=")[0]

@@ -1,7 +1,7 @@
-"""The learning-rate schedule of a run: SBX's constant rate or a late linear anneal.
+"""The learning-rate schedule of a run: a constant rate (Table I) or a linear anneal.
 
-Pure Python on the config, so that run-directory code (resume checks, plotting) can read a run's
-step size without importing JAX or SBX."""
+Pure Python on the config, so that run-directory code (the resume checks in
+:mod:`dasmr.training.rundir`) can read a run's step size without importing JAX or SBX."""
 
 from __future__ import annotations
 
