@@ -51,8 +51,10 @@ def fast() -> RunConfig:
       Four seeds trained on from 400k to 500k gained 9-10 points on average (docs/training.md,
       rows 37 and 39-41).
     * the step size annealed linearly from 3e-4 to 3e-5 over the last fifth of the run (400k to
-      500k): the same best validated actors on average, and final models as good as them (+6
-      points over the constant rate's final models, the weak seed +28 / +32; rows 43-46).
+      500k): on four resumed runs the same best validated actors on average and final models as
+      good as them (+6 points over the constant rate's final models; rows 43-46). From scratch
+      (rows 49-51) the final models fell 5-15 points below the best validated ones, so the run's
+      ``best_model.zip`` is the one to use.
     """
     return RunConfig(
         algo=AlgoConfig(
