@@ -76,8 +76,8 @@ def resume_config(
     is checked before anything is written; a new total that would raise an annealing run's step
     size again needs its anneal start set too. A finished run given a new total keeps its final model
     as ``model_step_<old total>.zip``, so that the run's model is never a stale one."""
-    for item in overrides:
-        name = item.partition("=")[0]
+    names = {item.partition("=")[0]: item for item in overrides}
+    for name, item in names.items():
         if name not in RESUME_SETTINGS:
             raise ValueError(
                 f"--set {item!r}: a resumed run can change only {', '.join(RESUME_SETTINGS)} "
@@ -96,7 +96,8 @@ def resume_config(
             f"{run_dir} anneals its learning rate: it cannot be switched back to a constant one "
             f"(set algo.learning_rate_final={config.algo.learning_rate} to hold the rate)"
         )
-    _check_step_size_kept(run_dir, config, new, step, overrides)
+    if "algo.learning_rate_anneal_start_fraction" not in names:  # else the user chose the schedule
+        _check_step_size_kept(run_dir, config, new, step)
     if new == config:
         return config
     final = run_dir / FINAL_MODEL
@@ -106,16 +107,12 @@ def resume_config(
     return new
 
 
-def _check_step_size_kept(
-    run_dir: Path, config: RunConfig, new: RunConfig, step: int, overrides: list[str]
-) -> None:
+def _check_step_size_kept(run_dir: Path, config: RunConfig, new: RunConfig, step: int) -> None:
     """Refuse a new total that would silently raise an annealing run's step size again.
 
     The anneal starts at a share of the run, so a longer run moves it later: a run already into
     (or past) its anneal would jump back up. That is allowed only when the start is set explicitly."""
     if config.algo.learning_rate_final is None or new.algo.total_timesteps == config.algo.total_timesteps:
-        return
-    if any(item.partition("=")[0] == "algo.learning_rate_anneal_start_fraction" for item in overrides):
         return
     before, after = step_size_at(config.algo, step), step_size_at(new.algo, step)
     if after > before * (1 + 1e-9):
