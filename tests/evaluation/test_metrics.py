@@ -8,6 +8,8 @@ import pytest
 from dasmr.evaluation.episode import EpisodeRecord
 from dasmr.evaluation.metrics import (
     direction_reversals,
+    final_goal_side,
+    near_miss,
     path_length,
     spl,
     stalled,
@@ -19,7 +21,9 @@ from dasmr.evaluation.metrics import (
 )
 
 
-def episode(xs, ys, goal=(1.0, 0.0), collision_at=None, oob_at=None, speed=None, clearance=None, action=None):
+def episode(
+    xs, ys, goal=(1.0, 0.0), collision_at=None, oob_at=None, speed=None, clearance=None, action=None, yaw=None
+):
     xs, ys = np.asarray(xs, float), np.asarray(ys, float)
     n = len(xs) - 1
     distance = np.hypot(xs - goal[0], ys - goal[1])
@@ -36,7 +40,7 @@ def episode(xs, ys, goal=(1.0, 0.0), collision_at=None, oob_at=None, speed=None,
         max_steps=800,
         x=xs,
         y=ys,
-        yaw=np.zeros(n + 1),
+        yaw=np.zeros(n + 1) if yaw is None else np.asarray(yaw, float),
         speed=np.ones(n + 1) if speed is None else np.asarray(speed, float),
         steering=np.zeros((n + 1, 4)),
         clearance=np.full(n + 1, 0.3) if clearance is None else np.asarray(clearance, float),
@@ -131,6 +135,41 @@ def test_stopped_short_is_a_failure_whose_centre_ends_standing():
     with pytest.raises(ValueError, match="at least 1"):
         stopped_short(STRAIGHT, window_steps=0)
     assert summarize([standing, creeping, STRAIGHT])["stop_rate"] == pytest.approx(100.0 / 3)
+
+
+def test_near_miss_is_a_clean_failure_ending_close_to_the_goal():
+    close = episode([0.0, 0.3, 0.6], [0, 0, 0])  # ends 0.4 m short
+    assert near_miss(close) and not near_miss(close, within_m=0.3)
+    assert not near_miss(STRAIGHT)  # a success
+    assert not near_miss(episode([0.0, 0.2], [0, 0]))  # ends 0.8 m away
+    assert not near_miss(episode([0.0, 0.3, 0.6], [0, 0, 0], collision_at=1))
+    assert not near_miss(episode([0.0, 0.3, 0.6], [0, 0, 0], oob_at=2))
+
+
+@pytest.mark.parametrize(
+    ("yaw", "side"),
+    [
+        (0.0, "ahead"),
+        (0.7, "ahead"),
+        (0.8, "beside"),
+        (-math.pi / 2, "beside"),
+        (2.4, "behind"),
+        (math.pi, "behind"),
+        (-3.0, "behind"),
+        (2 * math.pi + 0.1, "ahead"),
+    ],
+)
+def test_final_goal_side_is_the_goal_bearing_in_the_robot_frame(yaw, side):
+    # goal straight along +x from the final position: the bearing in the robot frame is -yaw
+    assert final_goal_side(episode([0.0, 0.6], [0, 0], yaw=[0.0, yaw])) == side
+
+
+def test_summary_counts_near_misses_by_goal_side():
+    behind = episode([0.0, 0.6], [0, 0], yaw=[0.0, math.pi])
+    beside = episode([0.0, 0.6], [0, 0], yaw=[0.0, 1.5])
+    m = summarize([STRAIGHT, behind, beside, behind, episode([0.0, 0.2], [0, 0])])
+    assert m["near_miss_rate"] == pytest.approx(60.0)
+    assert m["near_miss_goal_side"] == {"ahead": 0, "beside": 1, "behind": 2}
 
 
 def test_summary_keys_and_values():

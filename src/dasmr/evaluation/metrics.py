@@ -26,6 +26,12 @@ STOP_TRAVEL_M = 0.05
 """A failure stopped short when its centre travelled less than this over its last
 ``STALL_WINDOW_STEPS`` steps: it ended standing, dithering or not."""
 
+NEAR_MISS_M = 0.5
+"""A failure without collision or leaving P is a near miss when it ends within this of its goal [m]."""
+
+GOAL_SIDES = ("ahead", "beside", "behind")
+"""Where the goal lies in the robot's frame: bearing under 45 deg, 45-135 deg, over 135 deg."""
+
 
 def success_step(e: EpisodeRecord) -> int | None:
     """The first step at which the episode succeeded, or None if it never did."""
@@ -117,6 +123,27 @@ def stopped_short(
     return path_length(e, last_steps=window_steps) < travel_m
 
 
+def near_miss(e: EpisodeRecord, within_m: float = NEAR_MISS_M) -> bool:
+    """Whether a failed episode, with no collision and never outside P, ends within ``within_m``
+    of its goal: the robot arrived close and did not finish (the failures that cost SR most)."""
+    if succeeded(e) or e.collision.any() or e.out_of_bounds.any():
+        return False
+    return bool(e.distance[-1] <= within_m)
+
+
+def final_goal_side(e: EpisodeRecord) -> str:
+    """Where the goal lies in the robot's frame at the episode's end (one of ``GOAL_SIDES``).
+
+    A goal beside the robot needs a multi-point manoeuvre (a DASMR cannot turn on the spot), one
+    behind it a reversing one: this sorts near misses by the manoeuvre they were missing.
+    """
+    bearing = math.atan2(e.goal[1] - e.y[-1], e.goal[0] - e.x[-1]) - e.yaw[-1]
+    off_heading_deg = abs(math.degrees(math.atan2(math.sin(bearing), math.cos(bearing))))
+    if off_heading_deg < 45.0:
+        return GOAL_SIDES[0]
+    return GOAL_SIDES[1] if off_heading_deg <= 135.0 else GOAL_SIDES[2]
+
+
 def summarize(
     episodes: Sequence[EpisodeRecord], reference_lengths: Sequence[float] | None = None
 ) -> dict[str, object]:
@@ -128,6 +155,7 @@ def summarize(
     k = sum(wins)
     final = np.array([e.distance[-1] for e in episodes])
     low, high = wilson_interval(k, n)
+    misses = [e for e in episodes if near_miss(e)]
     times = [success_step(e) * e.dt_s for e, w in zip(episodes, wins, strict=True) if w]
     out: dict[str, object] = {
         "episodes": n,
@@ -145,6 +173,8 @@ def summarize(
         "direction_reversals": float(np.mean([direction_reversals(e) for e in episodes])),
         "stall_rate": 100.0 * float(np.mean([stalled(e) for e in episodes])),
         "stop_rate": 100.0 * float(np.mean([stopped_short(e) for e in episodes])),
+        "near_miss_rate": 100.0 * len(misses) / n,
+        "near_miss_goal_side": {side: sum(final_goal_side(e) == side for e in misses) for side in GOAL_SIDES},
         "goals": [[float(e.goal[0]), float(e.goal[1])] for e in episodes],
     }
     if reference_lengths is not None:
