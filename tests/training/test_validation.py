@@ -1,6 +1,7 @@
 """Validation during training: the record, the best-model choice, its config, and a real run."""
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -10,6 +11,7 @@ from dasmr.envs import DASMRGoalEnv
 from dasmr.evaluation.goalsets import unseen_goals
 from dasmr.evaluation.metrics import summarize
 from dasmr.evaluation.rollout import run_episodes
+from dasmr.training.callbacks import Validator
 from dasmr.training.config import apply_overrides
 from dasmr.training.loading import load_model, load_run_model
 from dasmr.training.presets import smoke
@@ -108,6 +110,25 @@ def test_validation_does_not_change_what_is_learned(tmp_path):
         assert np.array_equal(ma.predict(obs, deterministic=True)[0], mb.predict(obs, deterministic=True)[0])
     with pytest.raises(FileNotFoundError, match="validation off"):
         load_run_model(b.run_dir, best=True)
+
+
+def test_background_validation_records_what_in_process_validation_does(tmp_path):
+    """The worker process rolls out the same actors: same rows (but for their clock), same best model."""
+    base = apply_overrides(smoke(), ["algo.total_timesteps=400", "validation.every_steps=150"])
+    configs = {m: apply_overrides(base, [f"validation.in_background={m}"]) for m in ("true", "false")}
+    runs = {mode: train(config, tmp_path / mode, progress=False) for mode, config in configs.items()}
+    rows = {mode: read_validation_rows(r.run_dir / VALIDATION_CSV) for mode, r in runs.items()}
+    assert len(rows["true"]) == 3
+    unclocked = {mode: [replace(r, wall_time_s=0.0) for r in mode_rows] for mode, mode_rows in rows.items()}
+    assert unclocked["true"] == unclocked["false"]
+    best = {mode: json.loads((r.run_dir / BEST_META).read_text()) for mode, r in runs.items()}
+    assert best["true"]["steps"] == best["false"]["steps"]
+    models = {mode: load_run_model(r.run_dir, best=True) for mode, r in runs.items()}
+    assert models["true"].num_timesteps == best["true"]["steps"]
+    for obs in observations(10, seed=3):
+        actions = [m.predict(obs, deterministic=True)[0] for m in models.values()]
+        assert np.array_equal(*actions)
+    assert not (runs["true"].run_dir / Validator.CANDIDATE).exists()  # every snapshot kept or removed
 
 
 def test_validation_is_due_once_per_window_of_steps():

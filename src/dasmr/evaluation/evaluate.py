@@ -59,6 +59,25 @@ def _same_space(a: spaces.Space, b: spaces.Space) -> bool:
     return getattr(a, "shape", None) == getattr(b, "shape", None) and type(a) is type(b)
 
 
+def rollout_goal_set(
+    policy: Policy, env_config: EnvConfig, goals: Sequence[tuple[float, float]], deterministic: bool = True
+) -> list[EpisodeRecord]:
+    """Roll out ``policy`` to every goal, one episode each, in a fresh env of ``env_config``."""
+    env = DASMRGoalEnv(env_config)
+    try:
+        return run_episodes(env, policy, goals, deterministic)
+    finally:
+        env.close()
+
+
+def goal_set_metrics(
+    policy: Policy, env_config: EnvConfig, goals: Sequence[tuple[float, float]]
+) -> dict[str, object]:
+    """The deterministic policy's metrics on ``goals``, nothing written (what validation needs,
+    in the training process or in a worker process: this module imports no JAX)."""
+    return summarize(rollout_goal_set(policy, env_config, goals))
+
+
 def evaluate_goal_set(
     policy: Policy,
     env_config: EnvConfig,
@@ -70,11 +89,7 @@ def evaluate_goal_set(
     deterministic: bool = True,
 ) -> GoalSetResult:
     """Roll out ``policy`` to every goal; write each episode and ``metrics.json`` to ``folder``."""
-    env = DASMRGoalEnv(env_config)
-    try:
-        episodes = run_episodes(env, policy, goals, deterministic)
-    finally:
-        env.close()
+    episodes = rollout_goal_set(policy, env_config, goals, deterministic)
     save_episodes(episodes, folder / EPISODES)
     metrics = {
         "label": label,

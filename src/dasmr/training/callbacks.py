@@ -8,6 +8,8 @@ import signal
 import sys
 import time
 from collections.abc import Callable
+from multiprocessing import get_context
+from multiprocessing.pool import AsyncResult, Pool
 from pathlib import Path
 from types import FrameType
 from typing import Any
@@ -17,10 +19,8 @@ from tqdm import tqdm
 
 from dasmr.deploy.export import export_policy
 from dasmr.envs.config import EnvConfig
-from dasmr.envs.dasmr_env import DASMRGoalEnv
+from dasmr.evaluation.evaluate import goal_set_metrics
 from dasmr.evaluation.goalsets import unseen_goals
-from dasmr.evaluation.metrics import summarize
-from dasmr.evaluation.rollout import run_episodes
 from dasmr.training.checkpoint import save_checkpoint
 from dasmr.training.config import ValidationConfig
 from dasmr.training.monitor import Episode, EpisodeLog
@@ -116,7 +116,15 @@ class Validator(BaseCallback):
     validation goals through the evaluation's one rollout loop, logs the row and saves the model as
     ``best_model.zip`` when the row is the best so far. It runs where a rollout starts, as the
     checkpoints do, so a validated model is one whose step, buffer and gradient updates agree.
+
+    With ``config.in_background`` the rollouts run in one worker process (spawned, so it holds no
+    JAX state) while training goes on: the model is snapshotted to ``validation_candidate.zip``
+    when its validation starts, and the finished validation is recorded at a later rollout start
+    (at most one is in flight). Call :meth:`wait` before reading the log and :meth:`close` at the
+    end of training.
     """
+
+    CANDIDATE = "validation_candidate.zip"
 
     def __init__(
         self,
@@ -128,12 +136,16 @@ class Validator(BaseCallback):
         super().__init__()
         self.run_dir = run_dir
         self.every = config.every_steps
+        self.in_background = config.in_background
         self.goals = unseen_goals(env_config, config.episodes, config.goal_seed)
         self.env_config = env_config
         self.clock = clock
         """The run's wall-clock time so far [s] (a resumed run continues its own)."""
         self.log = ValidationLog(run_dir)
         self.last_step = -1
+        self._pool: Pool | None = None
+        self._pending: tuple[AsyncResult[dict[str, object]], int, float] | None = None
+        """The validation in flight: its result, step and wall-clock time at its start."""
 
     def _on_training_start(self) -> None:
         # The last validation kept in the log (restored to the checkpoint on resume), not the
@@ -142,40 +154,82 @@ class Validator(BaseCallback):
         self.last_step = rows[-1].steps if rows else 0
 
     def _on_rollout_start(self) -> None:
+        if self._pending is not None and self._pending[0].ready():
+            self.wait()
         if validation_due(self.model.num_timesteps, self.last_step, self.every):
             self.validate()
 
     def _on_step(self) -> bool:
         return True
 
-    def validate(self) -> ValidationRow:
-        """Roll out the current deterministic actor to every validation goal; keep it if best."""
+    def validate(self) -> None:
+        """Validate the current deterministic actor on every validation goal; keep it if best.
+
+        In the background this starts the validation (after the one in flight is recorded).
+        """
         policy = export_policy(self.model, {"source": str(self.run_dir)})
-        env = DASMRGoalEnv(self.env_config)
-        try:
-            episodes = run_episodes(env, policy, self.goals)
-        finally:
-            env.close()
-        m = summarize(episodes)
+        step, wall_time_s = int(self.model.num_timesteps), round(self.clock(), 3)
+        self.last_step = step
+        if not self.in_background:
+            self._record(goal_set_metrics(policy, self.env_config, self.goals), step, wall_time_s, None)
+            return
+        self.wait()
+        self.model.save(self.run_dir / self.CANDIDATE)
+        if self._pool is None:
+            self._pool = get_context("spawn").Pool(1, initializer=_ignore_stop_signals)
+        result = self._pool.apply_async(goal_set_metrics, (policy, self.env_config, self.goals))
+        self._pending = (result, step, wall_time_s)
+
+    def wait(self) -> None:
+        """Record the validation in flight, if any, once it has finished (blocks until then)."""
+        if self._pending is None:
+            return
+        result, step, wall_time_s = self._pending
+        self._pending = None
+        self._record(result.get(), step, wall_time_s, self.run_dir / self.CANDIDATE)
+
+    def close(self) -> None:
+        """Stop the worker; a validation still in flight is dropped, with its model snapshot
+        (a resumed run validates again where that row is missing)."""
+        if self._pool is not None:
+            self._pool.terminate()
+            self._pool.join()
+            self._pool = None
+        if self._pending is not None:
+            self._pending = None
+            (self.run_dir / self.CANDIDATE).unlink(missing_ok=True)
+
+    def _record(
+        self, metrics: dict[str, object], step: int, wall_time_s: float, snapshot: Path | None
+    ) -> None:
+        """Log one validation's row; keep its model (``snapshot``, or the current one) if best."""
         row = ValidationRow(
-            steps=int(self.model.num_timesteps),
-            wall_time_s=round(self.clock(), 3),
-            success_rate=float(m["success_rate"]),
-            ae_mean=round(float(m["ae_mean"]), 4),
-            spl=round(float(m["spl"]), 4),
-            collision_rate=float(m["collision_rate"]),
-            stall_rate=float(m["stall_rate"]),
+            steps=step,
+            wall_time_s=wall_time_s,
+            success_rate=float(metrics["success_rate"]),
+            ae_mean=round(float(metrics["ae_mean"]), 4),
+            spl=round(float(metrics["spl"]), 4),
+            collision_rate=float(metrics["collision_rate"]),
+            stall_rate=float(metrics["stall_rate"]),
         )
-        self.last_step = row.steps
         if self.log.add(row):
-            tmp = self.run_dir / "best_model.tmp.zip"
-            self.model.save(tmp)
-            os.replace(tmp, self.run_dir / BEST_MODEL)
+            if snapshot is None:
+                snapshot = self.run_dir / "best_model.tmp.zip"
+                self.model.save(snapshot)
+            os.replace(snapshot, self.run_dir / BEST_MODEL)
             self.log.mark_best(row)
+        elif snapshot is not None:
+            snapshot.unlink()
         for key in ("success_rate", "ae_mean", "spl", "collision_rate"):
             self.logger.record(f"validation/{key}", getattr(row, key))
         self.logger.dump(row.steps)
-        return row
+
+
+def _ignore_stop_signals() -> None:
+    """In the validation worker: Ctrl-C and SIGTERM are the training process's to handle (it
+    saves a checkpoint, then ends the worker), so a signal sent to the whole group is ignored."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
 
 
 class ProgressBar(BaseCallback):

@@ -134,6 +134,11 @@ class ValidationConfig:
     goal_seed: int = VALIDATION_SEED
     """Seed of the validation goal sequence; must differ from ``algo.seed`` (the seen goals) and
     from the unseen test seed (2024), or the selection would peek at a reported goal set."""
+    in_background: bool = True
+    """Roll the validation episodes out in a worker process while training goes on (on a second
+    core: a 25k-step validation costs a 2-core run ~20 s otherwise), instead of pausing training.
+    The rows and the best model are the same either way; the model is snapshotted when its
+    validation starts and kept as ``best_model.zip`` if its row wins."""
 
 
 @dataclass(frozen=True)

@@ -174,23 +174,29 @@ def train(
 
     # 5. Learn the remaining steps (none when resuming a finished run).
     remaining = config.algo.total_timesteps - model.num_timesteps
-    if remaining > 0:
-        model.learn(
-            total_timesteps=remaining,
-            callback=callbacks,
-            reset_num_timesteps=checkpoint is None,
-            tb_log_name="train",
-            log_interval=10,
-        )
-        # 6. Save: a final checkpoint (a stopped run saved its own), the final validation, the
-        # model once finished.
-        if stopper.requested is None:
-            checkpointer.save()
-            if config.validation.every_steps and validator.last_step != model.num_timesteps:
-                validator.validate()
-            tmp = run_dir / "model.tmp.zip"
-            model.save(tmp)
-            os.replace(tmp, run_dir / FINAL_MODEL)
+    try:
+        if remaining > 0:
+            model.learn(
+                total_timesteps=remaining,
+                callback=callbacks,
+                reset_num_timesteps=checkpoint is None,
+                tb_log_name="train",
+                log_interval=10,
+            )
+            # 6. Save: a final checkpoint (a stopped run saved its own), the final validation, the
+            # model once finished; a validation still running in the background is waited for.
+            if stopper.requested is None:
+                checkpointer.save()
+                if config.validation.every_steps and validator.last_step != model.num_timesteps:
+                    validator.validate()
+                validator.wait()
+                tmp = run_dir / "model.tmp.zip"
+                model.save(tmp)
+                os.replace(tmp, run_dir / FINAL_MODEL)
+            else:
+                validator.wait()
+    finally:
+        validator.close()
     env.close()
     if stopper.requested is not None:
         return TrainResult(run_dir, checkpointer.last_saved_step, False, stopper.requested)
