@@ -18,10 +18,9 @@ import time
 from pathlib import Path
 
 from dasmr.deploy.numpy_policy import NumpyPolicy
-from dasmr.envs.dasmr_env import DASMRGoalEnv
+from dasmr.evaluation.evaluate import rollout_goal_set
 from dasmr.evaluation.goalsets import unseen_goals
 from dasmr.evaluation.metrics import summarize
-from dasmr.evaluation.rollout import run_episodes
 from dasmr.pretrained import pretrained_path
 from dasmr.training.config import RunConfig
 
@@ -42,9 +41,7 @@ def main() -> None:
     times, steps, success = [], 0, 0.0
     for _ in range(args.rounds):
         start = time.perf_counter()
-        env = DASMRGoalEnv(env_config)
-        episodes = run_episodes(env, policy, goals)
-        env.close()
+        episodes = rollout_goal_set(policy, env_config, goals)
         times.append(time.perf_counter() - start)
         steps = sum(e.steps for e in episodes)
         success = float(summarize(episodes)["success_rate"])
