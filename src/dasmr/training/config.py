@@ -136,7 +136,8 @@ class ValidationConfig:
     from the unseen test seed (2024), or the selection would peek at a reported goal set."""
     in_background: bool = True
     """Roll the validation episodes out in a worker process while training goes on (on a second
-    core: a 25k-step validation costs a 2-core run ~20 s otherwise), instead of pausing training.
+    core), instead of pausing training: a late validation paused a 2-core `fast` run ~8 s
+    (benchmarks/validation_overlap.py, docs/benchmarks.md), 1.8 s with the worker.
     The rows and the best model are the same either way; the model is snapshotted when its
     validation starts and kept as ``best_model.zip`` if its row wins."""
 

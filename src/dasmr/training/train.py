@@ -189,12 +189,10 @@ def train(
                 checkpointer.save()
                 if config.validation.every_steps and validator.last_step != model.num_timesteps:
                     validator.validate()
-                validator.wait()
                 tmp = run_dir / "model.tmp.zip"
                 model.save(tmp)
                 os.replace(tmp, run_dir / FINAL_MODEL)
-            else:
-                validator.wait()
+            validator.wait()
     finally:
         validator.close()
     env.close()
