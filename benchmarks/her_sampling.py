@@ -1,10 +1,11 @@
-"""HER batch sampling with the buffer's shared reward flags against SB3's deep-copied info dicts.
+"""HER batch sampling with the buffer's structured reward flags against SB3's deep-copied info dicts.
 
 Fills the `fast` preset's replay buffer (CrossQ + SafetyHerReplayBuffer) with random-action
 episodes, then times, interleaved in rounds in one process, ``buffer.sample(n)`` for one update
-block of the preset (batch x gradient_steps transitions) with the stored infos as
-``RewardFlags`` (shared by SB3's per-batch deep copy) and as plain dicts (copied, as in SB3),
-and prints the medians and their ratio. Both give identical rewards (tests/training/test_her.py).
+block of the preset (batch x gradient_steps transitions) with the stored flags in the buffer's
+``RewardFlagStore`` (one structured array) and as SB3 keeps infos (an object array of dicts,
+here of the two flag entries only, deep-copied per batch), and prints the medians and their
+ratio. Both give identical rewards (tests/training/test_her.py).
 
     python benchmarks/her_sampling.py [--steps 5000] [--rounds 15]
 """
@@ -21,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dasmr.training.her_buffer import SafetyHerReplayBuffer
+from dasmr.training.her_buffer import RewardFlagStore, SafetyHerReplayBuffer
 from dasmr.training.presets import fast
 from dasmr.training.train import build_model, make_env
 
@@ -46,22 +47,23 @@ def main() -> None:
         model.learn(total_timesteps=args.steps, progress_bar=False)
     buffer = model.replay_buffer
     assert isinstance(buffer, SafetyHerReplayBuffer)
-    stored = buffer.infos[: buffer.size()].copy()
-    plain = np.empty_like(stored)
-    plain[...] = [[dict(i) for i in row] for row in stored]
-    shared, copied = [], []
+    store = buffer.infos
+    assert isinstance(store, RewardFlagStore)
+    names = store.flags.dtype.names
+    dicts = np.array([[dict(zip(names, map(bool, f), strict=True)) for f in row] for row in store.flags])
+    structured, copied = [], []
     for _ in range(args.rounds):
-        buffer.infos[: buffer.size()] = stored
-        shared.append(sample_ms(buffer, n))
-        buffer.infos[: buffer.size()] = plain
+        buffer.infos = store
+        structured.append(sample_ms(buffer, n))
+        buffer.infos = dicts
         copied.append(sample_ms(buffer, n))
     env.close()
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores")
     print(f"buffer: {buffer.size()} transitions; one sample = {n} transitions (an 8-update block)")
-    print(f"shared RewardFlags: median {statistics.median(shared):.1f} ms")
-    print(f"deep-copied dicts:  median {statistics.median(copied):.1f} ms")
-    ratios = [c / s for c, s in zip(copied, shared, strict=True)]
-    print(f"copied / shared: median {statistics.median(ratios):.2f}x")
+    print(f"structured flags (RewardFlagStore): median {statistics.median(structured):.2f} ms")
+    print(f"deep-copied info dicts (SB3):       median {statistics.median(copied):.2f} ms")
+    ratios = [c / s for c, s in zip(copied, structured, strict=True)]
+    print(f"dicts / structured: median {statistics.median(ratios):.2f}x")
 
 
 if __name__ == "__main__":

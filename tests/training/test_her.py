@@ -1,6 +1,5 @@
 """HER relabelling on the real env keeps the safety penalties when copy_info_dict is on."""
 
-import copy
 import pickle
 
 import numpy as np
@@ -10,7 +9,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from dasmr.envs import DASMRGoalEnv, EnvConfig
 from dasmr.sim import SceneConfig
-from dasmr.training.her_buffer import SafetyHerReplayBuffer
+from dasmr.training.her_buffer import RewardFlags, RewardFlagStore, SafetyHerReplayBuffer
 from tests.conftest import action_for
 
 # A small workspace with the obstacle ahead-left: one scripted episode grazes the obstacle,
@@ -62,10 +61,8 @@ def test_relabelled_transitions_keep_collision_and_out_of_bounds_penalties():
     rewards = samples.rewards.numpy().ravel()
     env = buffer.env.envs[0].unwrapped
     stored = buffer.infos[indices, 0]
-    assert all(set(i) == {"collision", "out_of_bounds"} for i in stored)  # the lean copy
-    # SB3 deep-copies the sampled infos per batch; the flags are shared instead, and pickle intact.
-    assert all(a is b for a, b in zip(copy.deepcopy(stored), stored, strict=True))
-    assert [pickle.loads(pickle.dumps(i)) for i in stored[:50]] == list(stored[:50])
+    assert stored.dtype.names == ("collision", "out_of_bounds")  # the lean copy: two flags
+    assert [(i["collision"], i["out_of_bounds"]) for i in buffer.infos[:n, 0]] == flags
     for k, (reward, info) in enumerate(zip(rewards, stored, strict=True)):
         if info["out_of_bounds"]:
             assert reward == -100.0
@@ -128,12 +125,21 @@ def test_relabelled_successes_end_the_transition_when_asked():
 
 
 def test_a_buffer_pickled_before_the_options_existed_still_samples():
-    import pickle
-
     buffer, _ = fill_buffer(copy_info_dict=True)
+    indices = np.arange(buffer.size())
+    rng_state = np.random.get_state()
+    current = buffer._get_virtual_samples(indices, np.zeros_like(indices))
     del buffer.success_threshold_m  # as in a checkpoint from before the option
+    # Before session 12 the infos were SB3's object array, holding one RewardFlags per transition.
+    store = buffer.infos
+    buffer.infos = np.array(
+        [[RewardFlags(zip(i.dtype.names, map(bool, i), strict=True))] for i in store.flags[:, 0]]
+    )
     old = pickle.loads(pickle.dumps(buffer))
     old.set_env(buffer.env)  # as model.load_replay_buffer does
-    indices = np.arange(old.size())
+    assert isinstance(old.infos, RewardFlagStore)
+    np.testing.assert_array_equal(old.infos.flags, store.flags)
+    np.random.set_state(rng_state)
     samples = old._get_virtual_samples(indices, np.zeros_like(indices))
     assert samples.dones.shape[0] == len(indices)
+    np.testing.assert_array_equal(samples.rewards.numpy(), current.rewards.numpy())

@@ -1,6 +1,9 @@
 """Validation during training: the record, the best-model choice, its config, and a real run."""
 
 import json
+import os
+import signal
+import threading
 from dataclasses import replace
 
 import numpy as np
@@ -149,3 +152,39 @@ def test_resumed_run_validates_on_the_same_grid(tmp_path):
     # 600, where an uninterrupted run has it, not 300 steps after the resume (750 > 700)
     assert [s // 300 for s in steps] == [1, 1, 2, 2], steps
     assert steps[1] == 450 and steps[-1] == 700 and 600 <= steps[2] < 650, steps
+
+
+def _validator_with_one_in_flight(tmp_path):
+    """A background Validator of a smoke model, one validation started and not yet recorded."""
+    config = apply_overrides(smoke(), ["validation.episodes=20"])
+    run = train(apply_overrides(config, ["algo.total_timesteps=300"]), tmp_path / "run", progress=False)
+    validator = Validator(run.run_dir, config.env, config.validation, lambda: 0.0)
+    validator.init_callback(load_run_model(run.run_dir))
+    validator.validate()
+    return validator, len(read_validation_rows(run.run_dir / VALIDATION_CSV))
+
+
+def _returns_within(fn, seconds: float) -> bool:
+    thread = threading.Thread(target=fn, daemon=True)
+    thread.start()
+    thread.join(seconds)
+    return not thread.is_alive()
+
+
+def test_closing_the_validator_stops_its_worker(tmp_path):
+    validator, _ = _validator_with_one_in_flight(tmp_path)
+    workers = list(validator._workers)
+    assert len(workers) == 1 and workers[0].is_alive()
+    assert _returns_within(validator.close, 60), "close() must not wait on the worker forever"
+    assert not workers[0].is_alive()
+    assert not (validator.run_dir / Validator.CANDIDATE).exists()  # the unfinished one is dropped
+
+
+def test_a_killed_worker_drops_its_validation_instead_of_hanging(tmp_path):
+    validator, rows_before = _validator_with_one_in_flight(tmp_path)
+    os.kill(validator._workers[0].pid, signal.SIGKILL)
+    with pytest.warns(RuntimeWarning, match="validation worker died"):
+        assert _returns_within(validator.wait, 60), "wait() must notice the dead worker"
+    assert len(read_validation_rows(validator.run_dir / VALIDATION_CSV)) == rows_before
+    assert not (validator.run_dir / Validator.CANDIDATE).exists()
+    validator.close()

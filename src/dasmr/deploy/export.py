@@ -9,6 +9,7 @@ follows it. The result is a plain ReLU MLP with a tanh head: the mean action, i.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -36,32 +37,52 @@ def _norm_affine(params: dict[str, Any], stats: dict[str, Any]) -> tuple[np.ndar
     return a, c
 
 
-def export_policy(model: OffPolicyAlgorithm, metadata: dict[str, object]) -> NumpyPolicy:
-    """The deterministic actor of an SBX CrossQ or SAC model as a numpy MLP."""
+@dataclass(frozen=True)
+class FoldedActor:
+    """An SBX actor in inference mode as plain layers: ReLU hidden layers, then the two heads of
+    its squashed Gaussian, each a (weight, bias) pair with any BatchRenorm folded in."""
+
+    hidden: tuple[tuple[np.ndarray, np.ndarray], ...]
+    mean_head: tuple[np.ndarray, np.ndarray]
+    log_std_head: tuple[np.ndarray, np.ndarray]
+
+
+def fold_actor(model: OffPolicyAlgorithm) -> FoldedActor:
+    """The actor of an SBX CrossQ or SAC model with its batch normalisation folded away."""
     state = model.policy.actor_state
     # SAC's actor state holds its variables under the "params" collection, CrossQ's directly.
     tree = state.params.get("params", state.params)
     params = {k: {n: np.asarray(v, np.float64) for n, v in layer.items()} for k, layer in tree.items()}
     stats = getattr(state, "batch_stats", None) or {}
     dense = sorted((k for k in params if k.startswith("Dense_")), key=lambda k: int(k.split("_")[1]))
-    hidden, mean_head = dense[:-2], dense[-2]  # the last two heads: mean, log_std
     norms = sorted((k for k in params if k.startswith("BatchRenorm_")), key=lambda k: int(k.split("_")[1]))
     use_norm = bool(norms) and getattr(model.policy.actor, "use_batch_norm", False)
-    weights, biases = [], []
-    affine = None
-    for i, name in enumerate([*hidden, mean_head]):
-        if use_norm:
-            affine = _norm_affine(params[norms[i]], stats[norms[i]])
+    n_hidden = len(dense) - 2  # the last two layers are the heads: mean, log_std
+
+    def layer(name: str, norm_index: int) -> tuple[np.ndarray, np.ndarray]:
         kernel, bias = params[name]["kernel"], params[name]["bias"]
-        if affine is not None:
-            kernel, bias = _fold(affine, kernel, bias)
-        weights.append(np.asarray(kernel, np.float32))
-        biases.append(np.asarray(bias, np.float32))
+        if use_norm:
+            norm = norms[norm_index]
+            kernel, bias = _fold(_norm_affine(params[norm], stats[norm]), kernel, bias)
+        return np.asarray(kernel, np.float32), np.asarray(bias, np.float32)
+
+    # BatchRenorm i normalises the input of hidden layer i; the last one feeds both heads.
+    return FoldedActor(
+        hidden=tuple(layer(name, i) for i, name in enumerate(dense[:n_hidden])),
+        mean_head=layer(dense[n_hidden], n_hidden),
+        log_std_head=layer(dense[n_hidden + 1], n_hidden),
+    )
+
+
+def export_policy(model: OffPolicyAlgorithm, metadata: dict[str, object]) -> NumpyPolicy:
+    """The deterministic actor of an SBX CrossQ or SAC model as a numpy MLP."""
+    actor = fold_actor(model)
+    layers = [*actor.hidden, actor.mean_head]
     space = model.observation_space
     keys = tuple(space.spaces.keys())
     return NumpyPolicy(
-        weights=tuple(weights),
-        biases=tuple(biases),
+        weights=tuple(w for w, _ in layers),
+        biases=tuple(b for _, b in layers),
         observation_keys=keys,
         observation_sizes=tuple(int(np.prod(space[k].shape)) for k in keys),
         action_low=np.asarray(model.action_space.low, np.float32),

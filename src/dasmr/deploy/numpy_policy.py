@@ -37,19 +37,25 @@ class NumpyPolicy:
         if self.weights[0].shape[0] != sum(self.observation_sizes):
             raise ValueError("first layer does not match the observation size")
 
-    def action(self, observation: dict[str, np.ndarray]) -> np.ndarray:
-        """Actions for one observation (shape (2,)) or a batch (shape (n, 2))."""
+    def features(self, observation: dict[str, np.ndarray]) -> tuple[np.ndarray, bool]:
+        """The last hidden layer's activations, shape (n, units), for one observation or a batch,
+        and whether it was one."""
         parts = [np.asarray(observation[k], dtype=np.float32) for k in self.observation_keys]
-        single = parts[0].ndim == 1
         x = np.concatenate(
             [p.reshape(-1, size) for p, size in zip(parts, self.observation_sizes, strict=True)], axis=1
         )
-        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
-            x = x @ w + b
-            if i < len(self.weights) - 1:
-                x = np.maximum(x, 0.0)
-        squashed = np.tanh(x)
-        action = self.action_low + 0.5 * (squashed + 1.0) * (self.action_high - self.action_low)
+        for w, b in zip(self.weights[:-1], self.biases[:-1], strict=True):
+            x = np.maximum(x @ w + b, 0.0)
+        return x, parts[0].ndim == 1
+
+    def scale(self, squashed: np.ndarray) -> np.ndarray:
+        """Actions in [-1, 1] mapped onto the action box."""
+        return self.action_low + 0.5 * (squashed + 1.0) * (self.action_high - self.action_low)
+
+    def action(self, observation: dict[str, np.ndarray]) -> np.ndarray:
+        """Actions for one observation (shape (2,)) or a batch (shape (n, 2))."""
+        x, single = self.features(observation)
+        action = self.scale(np.tanh(x @ self.weights[-1] + self.biases[-1]))
         return action[0] if single else action
 
     def predict(

@@ -83,13 +83,19 @@ def goal_distance(achieved_goal: np.ndarray, desired_goal: np.ndarray) -> np.nda
 
 
 def _flags(info: Info | Sequence[Info] | np.ndarray, key: str, shape: tuple[int, ...]) -> np.ndarray:
-    """Read a boolean flag from one info dict or an array of them; a missing key reads False.
+    """Read a boolean flag from one info dict, a sequence or array of them, or a numpy structured
+    array (or record) with one boolean field per flag; a missing key reads False.
 
     SB3's HerReplayBuffer passes the stored info dicts only with ``copy_info_dict=True``; without
-    it every info is empty, and the relabelled rewards carry no safety term.
+    it every info is empty, and the relabelled rewards carry no safety term. The project's buffer
+    stores the flags as a structured array (``dasmr.training.her_buffer.RewardFlagStore``).
     """
     if isinstance(info, Mapping):
         return np.full(shape, bool(info.get(key, False)))
+    if isinstance(info, np.ndarray | np.void) and info.dtype.names is not None:
+        if key not in info.dtype.names:
+            return np.zeros(shape, dtype=bool)
+        return np.broadcast_to(np.asarray(info[key], dtype=bool), shape)
     flags = np.fromiter((bool(i.get(key, False)) for i in np.ravel(info)), dtype=bool)
     return flags.reshape(shape)
 
@@ -102,8 +108,9 @@ def compute_reward(
 ) -> np.ndarray:
     """Reward of reaching ``achieved_goal`` when aiming at ``desired_goal`` (batched).
 
-    The collision and out-of-bounds flags come from ``info`` (one dict, or one per row), since
-    they depend on the robot's whole body and not on the goal.
+    The collision and out-of-bounds flags come from ``info`` (one dict, one per row, or a structured
+    array with a boolean field per flag), since they depend on the robot's whole body and not on
+    the goal.
     """
     distance = goal_distance(achieved_goal, desired_goal)
     shape = distance.shape

@@ -9,14 +9,15 @@ from sbx import SAC, CrossQ
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from dasmr.training.config import AlgoConfig
+from dasmr.training.exploration import NumpyExploration
 
 # Re-exported: model zips saved before session 9 pickled their schedule under this module.
 from dasmr.training.schedule import LinearAnneal as LinearAnneal
 from dasmr.training.schedule import learning_rate_schedule
 
 ALGORITHMS: dict[str, type[OffPolicyAlgorithm]] = {"crossq": CrossQ, "sac": SAC}
-"""``algo.algorithm`` -> its SBX class: what a constant-rate run trains with, and what loads any
-model of that algorithm for inference (a :class:`ScheduledCrossQ` zip loads as plain CrossQ)."""
+"""``algo.algorithm`` -> its SBX class: what loads any model of that algorithm for inference (the
+zips of the training classes below load as these)."""
 
 CROSSQ_ADAM_B1 = 0.5
 """The Adam b1 SBX's CrossQ policy picks for itself (the CrossQ paper's); kept when its optimiser
@@ -31,7 +32,19 @@ def _injectable_adam() -> dict[str, Any]:
     }
 
 
-class ScheduledCrossQ(CrossQ):
+class ExploringCrossQ(NumpyExploration, CrossQ):
+    """SBX's CrossQ drawing its exploration actions in numpy (:class:`NumpyExploration`)."""
+
+
+class ExploringSAC(NumpyExploration, SAC):
+    """SBX's SAC drawing its exploration actions in numpy (:class:`NumpyExploration`)."""
+
+
+TRAINING_ALGORITHMS: dict[str, type[OffPolicyAlgorithm]] = {"crossq": ExploringCrossQ, "sac": ExploringSAC}
+"""``algo.algorithm`` -> the class a run with a constant step size trains and resumes with."""
+
+
+class ScheduledCrossQ(ExploringCrossQ):
     """SBX's CrossQ whose actor and critic step sizes follow ``learning_rate`` when it is a
     schedule.
 
@@ -73,7 +86,7 @@ def algorithm_class(algo: AlgoConfig) -> type[OffPolicyAlgorithm]:
     """The SBX class that trains (and resumes) a run with this algorithm config."""
     if algo.algorithm == "crossq" and algo.learning_rate_final is not None:
         return ScheduledCrossQ
-    return ALGORITHMS[algo.algorithm]
+    return TRAINING_ALGORITHMS[algo.algorithm]
 
 
 def scheduled_lr_kwargs(algo: AlgoConfig) -> dict[str, Any]:

@@ -7,9 +7,11 @@ import os
 import signal
 import sys
 import time
+import warnings
 from collections.abc import Callable
-from multiprocessing import get_context
+from multiprocessing import active_children, get_context
 from multiprocessing.pool import AsyncResult, Pool
+from multiprocessing.process import BaseProcess
 from pathlib import Path
 from types import FrameType
 from typing import Any
@@ -144,6 +146,8 @@ class Validator(BaseCallback):
         self.log = ValidationLog(run_dir)
         self.last_step = -1
         self._pool: Pool | None = None
+        self._workers: list[BaseProcess] = []
+        """The pool's worker processes, watched so that a killed one cannot hang :meth:`wait`."""
         self._pending: tuple[AsyncResult[dict[str, object]], int, float] | None = None
         """The validation in flight: its result, step and wall-clock time at its start."""
 
@@ -176,15 +180,33 @@ class Validator(BaseCallback):
         self.wait()
         self.model.save(self.run_dir / self.CANDIDATE)
         if self._pool is None:
-            self._pool = get_context("spawn").Pool(1, initializer=_ignore_stop_signals)
+            before = set(active_children())
+            self._pool = get_context("spawn").Pool(1, initializer=_ignore_interrupt)
+            self._workers = [p for p in active_children() if p not in before]
         result = self._pool.apply_async(goal_set_metrics, (policy, self.env_config, self.goals))
         self._pending = (result, step, wall_time_s)
 
     def wait(self) -> None:
-        """Record the validation in flight, if any, once it has finished (blocks until then)."""
+        """Record the validation in flight, if any, once it has finished (blocks until then).
+
+        A worker killed meanwhile (SIGTERM to the whole process group, the OOM killer) takes its
+        validation with it, and the pool would wait for that result forever: the validation is
+        then dropped with a warning, as :meth:`close` drops an unfinished one.
+        """
         if self._pending is None:
             return
         result, step, wall_time_s = self._pending
+        while not result.ready():
+            if not any(worker.is_alive() for worker in self._workers):
+                warnings.warn(
+                    f"the validation worker died during the validation at step {step}: it is not "
+                    "recorded (a resumed run validates there again)",
+                    RuntimeWarning,
+                    stacklevel=2,
+                )
+                self.close()
+                return
+            result.wait(timeout=1.0)
         self._pending = None
         self._record(result.get(), step, wall_time_s, self.run_dir / self.CANDIDATE)
 
@@ -194,7 +216,7 @@ class Validator(BaseCallback):
         if self._pool is not None:
             self._pool.terminate()
             self._pool.join()
-            self._pool = None
+            self._pool, self._workers = None, []
         if self._pending is not None:
             self._pending = None
             (self.run_dir / self.CANDIDATE).unlink(missing_ok=True)
@@ -225,11 +247,12 @@ class Validator(BaseCallback):
         self.logger.dump(row.steps)
 
 
-def _ignore_stop_signals() -> None:
-    """In the validation worker: Ctrl-C and SIGTERM are the training process's to handle (it
-    saves a checkpoint, then ends the worker), so a signal sent to the whole group is ignored."""
+def _ignore_interrupt() -> None:
+    """In the validation worker: Ctrl-C reaches the whole process group, and is the training
+    process's to handle (it saves a checkpoint and waits for the validation in flight). SIGTERM
+    still ends the worker: ``Pool.terminate`` relies on it, and would otherwise hang whenever the
+    pool's shutdown sentinel does not reach the worker first."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
 
 
 class ProgressBar(BaseCallback):

@@ -88,6 +88,11 @@ class AlgoConfig:
     normal draw for this many steps, from the first step on (random warm-up actions included), so
     the exploration survives the actuators' ramps; it must divide ``train_freq``, since SB3 also
     redraws the noise at the start of every collection phase."""
+    numpy_exploration: bool = True
+    """Draw the stochastic exploration actions from a numpy copy of the actor: the squashed
+    Gaussian SBX samples, from a numpy generator, about 0.4 ms per environment step cheaper on a
+    CPU (:mod:`dasmr.training.exploration`). false: SBX's own JAX sampler. Held noise
+    (``exploration_hold_steps`` > 1) always uses SBX's."""
     ent_coef: str = "auto"
     """Entropy coefficient, "auto" to learn it, or a number as text ("0.1")."""
     target_entropy: str = "auto"

@@ -6,9 +6,10 @@ Three changes to SB3's buffer, all leaving its sampling untouched:
   sampled ones on every batch, so that ``compute_reward`` sees the collision and out-of-bounds
   flags of relabelled transitions. The env's infos hold about twenty entries (and, at episode
   ends, the terminal observation), which makes that copy a large share of an update on a CPU.
-  This buffer stores a two-entry :class:`RewardFlags` instead, which the copy hands back as is
-  (the env's ``compute_reward`` only reads infos): the relabelled rewards are exactly the same,
-  the copy nearly free and the pickled checkpoint much smaller.
+  This buffer keeps only those two flags, in one structured numpy array
+  (:class:`RewardFlagStore`): SB3's per-batch copy is then a memory copy, the env's
+  ``compute_reward`` reads the flags column by column, the relabelled rewards are exactly the
+  same, and the pickled checkpoint is smaller.
 * The paper's 16-number state holds the goal X_d itself (entries 2-3), besides the goal env's
   ``desired_goal``. SB3 relabels only ``desired_goal``, so a relabelled transition would show the
   networks two different goals. With ``goal_in_observation`` set, the state's goal entries are
@@ -21,6 +22,7 @@ Three changes to SB3's buffer, all leaving its sampling untouched:
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -34,18 +36,50 @@ REWARD_INFO_KEYS = ("collision", "out_of_bounds")
 """The info entries :func:`dasmr.envs.reward.compute_reward` reads."""
 
 
-class RewardFlags(dict[str, bool]):
-    """The reward's info entries of one stored transition. Never changed after it is stored, so
-    SB3's per-batch ``copy.deepcopy`` of the sampled infos may share it instead of copying it
-    (copying the ~2,000 small dicts of an 8-update block cost ~0.7 ms per ``fast`` step, ~6 %;
-    ``benchmarks/her_sampling.py``)."""
+REWARD_FLAGS_DTYPE = np.dtype([(key, np.bool_) for key in REWARD_INFO_KEYS])
+"""One stored transition's reward flags: a structured record with one boolean per key."""
 
-    def __deepcopy__(self, memo: dict[int, Any]) -> RewardFlags:
-        return self
+
+class RewardFlags(dict[str, bool]):
+    """The reward's info entries of one transition, as buffers pickled before session 12 stored
+    them (one object per transition); such checkpoints still load, converted to
+    :class:`RewardFlagStore`."""
+
+
+class RewardFlagStore:
+    """The buffer's ``infos`` slot: the ``REWARD_INFO_KEYS`` of every stored transition in one
+    structured array of shape (buffer_size, n_envs).
+
+    SB3 writes a step's infos as ``infos[pos] = [info, ...]`` and reads a batch as
+    ``copy.deepcopy(infos[batch_indices, env_indices])``; the write keeps the two flags, the read
+    returns a structured array, which :func:`dasmr.envs.reward.compute_reward` accepts. Deep-copying
+    the object array of ~2,000 per-transition dicts of an 8-update block, and reading the flags back
+    out of them, had cost ~3 ms per block (``benchmarks/her_sampling.py``).
+    """
+
+    def __init__(self, buffer_size: int, n_envs: int) -> None:
+        self.flags = np.zeros((buffer_size, n_envs), REWARD_FLAGS_DTYPE)
+
+    def __setitem__(self, position: int, infos: Sequence[Mapping[str, Any]]) -> None:
+        self.flags[position] = [
+            tuple(bool(info.get(key, False)) for key in REWARD_INFO_KEYS) for info in infos
+        ]
+
+    def __getitem__(self, index: Any) -> np.ndarray:
+        return self.flags[index]
+
+    @classmethod
+    def from_infos(cls, infos: np.ndarray) -> RewardFlagStore:
+        """A store holding the flags of an object array of info dicts (SB3's own layout)."""
+        store = cls(*infos.shape)
+        for position, row in enumerate(infos):
+            store[position] = row
+        return store
 
 
 class SafetyHerReplayBuffer(HerReplayBuffer):
-    """HerReplayBuffer storing only ``REWARD_INFO_KEYS`` of each info (when copy_info_dict),
+    """HerReplayBuffer storing only ``REWARD_INFO_KEYS`` of each info (when copy_info_dict, in a
+    :class:`RewardFlagStore`),
     relabelling ``observation[goal_in_observation]`` with the new goal (unless None), and ending
     relabelled transitions that reach their new goal within ``success_threshold_m`` (unless None)."""
 
@@ -63,23 +97,14 @@ class SafetyHerReplayBuffer(HerReplayBuffer):
         super().__init__(*args, **kwargs)
         self.goal_in_observation = goal_in_observation
         self.success_threshold_m = success_threshold_m
-
-    def add(  # type: ignore[override]
-        self,
-        obs: dict[str, np.ndarray],
-        next_obs: dict[str, np.ndarray],
-        action: np.ndarray,
-        reward: np.ndarray,
-        done: np.ndarray,
-        infos: list[dict[str, Any]],
-    ) -> None:
-        position = self.pos
-        super().add(obs, next_obs, action, reward, done, infos)
         if self.copy_info_dict:
-            self.infos[position] = [
-                RewardFlags((key, bool(info[key])) for key in REWARD_INFO_KEYS if key in info)
-                for info in infos
-            ]
+            self.infos = RewardFlagStore(self.buffer_size, self.n_envs)  # type: ignore[assignment]
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """SB3's unpickling; infos of a checkpoint written before the store are converted."""
+        super().__setstate__(state)
+        if self.copy_info_dict and isinstance(self.infos, np.ndarray):
+            self.infos = RewardFlagStore.from_infos(self.infos)  # type: ignore[assignment]
 
     def _get_virtual_samples(
         self, batch_indices: np.ndarray, env_indices: np.ndarray, env: Any = None

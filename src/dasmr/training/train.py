@@ -86,7 +86,10 @@ def build_model(config: RunConfig, env: Monitor, tensorboard_dir: Path) -> OffPo
                 config.env.distance_threshold_m if config.her.relabelled_success_terminates else None
             ),
         }
-    return algorithm_class(a)("MultiInputPolicy", env, **kwargs)
+    model = algorithm_class(a)("MultiInputPolicy", env, **kwargs)
+    # An instance attribute, so saved with the model and restored when a run resumes.
+    model.numpy_exploration = a.numpy_exploration
+    return model
 
 
 def train(

@@ -1,0 +1,92 @@
+"""The numpy exploration sampler: the same squashed Gaussian as SBX's actor, kept current."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from stable_baselines3.common.save_util import load_from_zip_file
+
+from dasmr.training.config import RunConfig
+from dasmr.training.exploration import gaussian_actor
+from dasmr.training.presets import smoke
+from dasmr.training.train import build_model, make_env
+
+
+def _model(tmp_path, algorithm: str = "crossq", **algo_changes):
+    base = smoke()
+    config: RunConfig = replace(base, algo=replace(base.algo, algorithm=algorithm, **algo_changes))
+    model = build_model(config, make_env(config.env), tmp_path / "tb")
+    # Past learning_starts, so the actor and its BatchRenorm statistics have moved from their init.
+    model.learn(total_timesteps=config.algo.learning_starts + 100)
+    return model
+
+
+def _observations(model, n: int, seed: int = 0) -> dict[str, np.ndarray]:
+    space = model.observation_space
+    space.seed(seed)
+    rows = [space.sample() for _ in range(n)]
+    return {k: np.stack([r[k] for r in rows]) for k in space.spaces}
+
+
+def _sbx_distribution(model, obs):
+    flat, _ = model.policy.prepare_obs(obs)
+    state = model.policy.actor_state
+    if hasattr(state, "batch_stats"):  # CrossQ's actor, applied as SBX's sampler applies it
+        dist = state.apply_fn({"params": state.params, "batch_stats": state.batch_stats}, flat, train=False)
+    else:  # SAC's holds its "params" collection itself
+        dist = state.apply_fn(state.params, flat)
+    dist = dist.distribution
+    return np.asarray(dist.loc), np.asarray(dist.stddev())
+
+
+@pytest.mark.parametrize("algorithm", ["crossq", "sac"])
+def test_numpy_actor_has_sbx_mean_and_spread(tmp_path, algorithm):
+    model = _model(tmp_path, algorithm)
+    obs = _observations(model, 256)
+    mean, std = gaussian_actor(model).distribution(obs)
+    sbx_mean, sbx_std = _sbx_distribution(model, obs)
+    np.testing.assert_allclose(mean, sbx_mean, rtol=1e-5, atol=1e-5)
+    np.testing.assert_allclose(std, sbx_std, rtol=1e-5, atol=1e-5)
+
+
+def test_samples_follow_the_actor_distribution(tmp_path):
+    model = _model(tmp_path)
+    one = {k: v[0] for k, v in _observations(model, 1, seed=4).items()}
+    ours = np.array([model.predict(one, deterministic=False)[0] for _ in range(3000)])
+    model.numpy_exploration = False
+    theirs = np.array([model.predict(one, deterministic=False)[0] for _ in range(3000)])
+    assert ours.shape == theirs.shape == (3000, 2)
+    assert np.all(ours >= model.action_space.low) and np.all(ours <= model.action_space.high)
+    # Same distribution: means and spreads of the two samplers agree to a few standard errors.
+    spread = theirs.std(axis=0)
+    np.testing.assert_allclose(ours.mean(axis=0), theirs.mean(axis=0), atol=float(4 * spread.max() / 30))
+    np.testing.assert_allclose(ours.std(axis=0), spread, rtol=0.1, atol=1e-3)
+
+
+def test_the_copy_is_rebuilt_after_every_update(tmp_path):
+    model = _model(tmp_path)
+    obs = _observations(model, 64, seed=1)
+    model.predict({k: v[0] for k, v in obs.items()}, deterministic=False)
+    before = model._current_numpy_actor().distribution(obs)[0]
+    model.learn(total_timesteps=50, reset_num_timesteps=False)
+    after = model._current_numpy_actor().distribution(obs)[0]
+    assert not np.allclose(before, after), "the updates should have moved the actor"
+    np.testing.assert_allclose(after, _sbx_distribution(model, obs)[0], rtol=1e-5, atol=1e-5)
+
+
+def test_sbx_sampler_when_switched_off_or_noise_is_held(tmp_path):
+    off = _model(tmp_path / "off", numpy_exploration=False)
+    held = _model(tmp_path / "held", exploration_hold_steps=4, train_freq=4, gradient_steps=4)
+    for model in (off, held):
+        model.predict({k: v[0] for k, v in _observations(model, 1).items()}, deterministic=False)
+        assert getattr(model, "_numpy_actor", None) is None
+
+
+def test_saved_model_holds_no_numpy_copy(tmp_path):
+    model = _model(tmp_path)
+    model.predict({k: v[0] for k, v in _observations(model, 1).items()}, deterministic=False)
+    assert model._numpy_actor is not None
+    model.save(tmp_path / "model.zip")
+    data, _, _ = load_from_zip_file(tmp_path / "model.zip")
+    assert data["numpy_exploration"] is True
+    assert not {"_numpy_actor", "_numpy_actor_source", "_numpy_rng"} & set(data)
