@@ -179,6 +179,8 @@ class Validator(BaseCallback):
             return
         self.wait()
         self.model.save(self.run_dir / self.CANDIDATE)
+        if self._pool is not None and not any(worker.is_alive() for worker in self._workers):
+            self.close()  # its worker died while idle: a new pool, whose worker wait() can watch
         if self._pool is None:
             before = set(active_children())
             self._pool = get_context("spawn").Pool(1, initializer=_ignore_interrupt)
