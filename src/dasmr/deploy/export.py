@@ -74,9 +74,12 @@ def fold_actor(model: OffPolicyAlgorithm) -> FoldedActor:
     )
 
 
-def export_policy(model: OffPolicyAlgorithm, metadata: dict[str, object]) -> NumpyPolicy:
-    """The deterministic actor of an SBX CrossQ or SAC model as a numpy MLP."""
-    actor = fold_actor(model)
+def export_policy(
+    model: OffPolicyAlgorithm, metadata: dict[str, object], actor: FoldedActor | None = None
+) -> NumpyPolicy:
+    """The deterministic actor of an SBX CrossQ or SAC model as a numpy MLP (from ``actor``, the
+    model's already folded actor, when given)."""
+    actor = actor if actor is not None else fold_actor(model)
     layers = [*actor.hidden, actor.mean_head]
     space = model.observation_space
     keys = tuple(space.spaces.keys())

@@ -35,26 +35,28 @@ class GaussianNumpyActor:
 
     def distribution(self, observation: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
         """Mean and standard deviation of the pre-tanh Gaussian, each shape (n, action dim)."""
-        h, _ = self.policy.features(observation)
-        mean = h @ self.policy.weights[-1] + self.policy.biases[-1]
-        log_std = np.clip(h @ self.log_std_weight + self.log_std_bias, self.log_std_min, self.log_std_max)
-        return mean, np.exp(log_std)
+        return self._heads(self.policy.features(observation)[0])
 
     def sample(self, observation: dict[str, np.ndarray], rng: np.random.Generator) -> np.ndarray:
         """Stochastic actions in the action box, shape (n, action dim) or (action dim,) for one
         observation."""
-        mean, std = self.distribution(observation)
+        h, single = self.policy.features(observation)
+        mean, std = self._heads(h)
         noise = rng.standard_normal(mean.shape, dtype=np.float32)
         action = self.policy.scale(np.tanh(mean + std * noise))
-        single = np.asarray(observation[self.policy.observation_keys[0]]).ndim == 1
         return action[0] if single else action
+
+    def _heads(self, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        mean = h @ self.policy.weights[-1] + self.policy.biases[-1]
+        log_std = np.clip(h @ self.log_std_weight + self.log_std_bias, self.log_std_min, self.log_std_max)
+        return mean, np.exp(log_std)
 
 
 def gaussian_actor(model: Any) -> GaussianNumpyActor:
     """The stochastic actor of an SBX CrossQ or SAC model as :class:`GaussianNumpyActor`."""
     folded = fold_actor(model)
     return GaussianNumpyActor(
-        policy=export_policy(model, {}),
+        policy=export_policy(model, {}, folded),
         log_std_weight=folded.log_std_head[0],
         log_std_bias=folded.log_std_head[1],
         log_std_min=float(model.policy.actor.log_std_min),
