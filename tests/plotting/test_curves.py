@@ -37,3 +37,28 @@ def test_step_axis_ticks_read_in_thousands(tmp_path, monkeypatch):
     curves.plt.close(fig)
     assert "200k" in labels, labels
     assert all(len(text) <= 4 for text in labels), labels
+
+
+def test_validation_of_the_averaged_actor_is_drawn_apart(tmp_path, monkeypatch):
+    import dasmr.plotting.curves as curves
+    from dasmr.training.validation_log import AVERAGE, CURRENT, ValidationLog, ValidationRow
+
+    run = tmp_path / "run"
+    run.mkdir()
+    write_json(run / "config.json", fast())
+    rows = [",".join(CSV_FIELDS)] + [f"{s},{s // 800},{s / 100},-500,0.5,0,0,800" for s in (8000, 16000)]
+    (run / "progress.csv").write_text("\n".join(rows) + "\n")
+    log = ValidationLog(run)
+    for steps, actor, sr in ((8000, CURRENT, 40.0), (8000, AVERAGE, 60.0), (16000, CURRENT, 50.0)):
+        log.add(ValidationRow(steps, 1.0, sr, 0.3, 0.4, 0.0, 0.0, actor))
+    figures = []
+    monkeypatch.setattr(curves, "save_figure", lambda fig, out: figures.append(fig) or out)
+    curves.plot_curves([run], tmp_path / "curves.png")
+    (fig,) = figures
+    marked = {
+        line.get_marker(): list(line.get_ydata())
+        for line in fig.axes[0].get_lines()
+        if line.get_marker() != "None"
+    }
+    curves.plt.close(fig)
+    assert marked == {"o": [40.0, 50.0], "x": [60.0]}

@@ -21,7 +21,7 @@ from matplotlib.ticker import EngFormatter
 from dasmr.plotting.scene import save_figure
 from dasmr.training.monitor import CSV_NAME
 from dasmr.training.rundir import CONFIG
-from dasmr.training.validation_log import VALIDATION_CSV, read_validation_rows
+from dasmr.training.validation_log import AVERAGE, CURRENT, VALIDATION_CSV, read_validation_rows
 
 
 def read_progress(run_dir: Path) -> dict[str, np.ndarray]:
@@ -91,7 +91,7 @@ def plot_curves(
                 ax.fill_between(grid, *band, color=line.get_color(), alpha=0.2)
             if ax is ax_sr:
                 _validation_dots(ax_sr, runs, x_axis, line.get_color())
-    ax_sr.set_ylabel("success rate [%]\n(lines: training, last 100 ep.; dots: validation)")
+    ax_sr.set_ylabel("success rate [%]\n(lines: training, last 100 ep.;\no: validation, x: averaged actor)")
     ax_sr.set_ylim(0, 100)
     ax_r.set_ylabel("mean episode reward, last 100 episodes")
     for ax in (ax_sr, ax_r):
@@ -104,9 +104,11 @@ def plot_curves(
 
 
 def _validation_dots(ax: plt.Axes, runs: Sequence[Path], x_axis: XAxis, color: str) -> None:
-    """Each run's validation success rates, where it has a validation.csv."""
+    """Each run's validation success rates, where it has a validation.csv: dots for the current
+    actor, crosses for its moving average (``validation.average_decay``)."""
     for run in runs:
         rows = read_validation_rows(Path(run) / VALIDATION_CSV)
-        if rows:
-            x = [r.steps if x_axis == "steps" else r.wall_time_s / 60 for r in rows]
-            ax.plot(x, [r.success_rate for r in rows], "o", ms=3, color=color, alpha=0.8)
+        for actor, marker in ((CURRENT, "o"), (AVERAGE, "x")):
+            mine = [r for r in rows if r.actor == actor]
+            x = [r.steps if x_axis == "steps" else r.wall_time_s / 60 for r in mine]
+            ax.plot(x, [r.success_rate for r in mine], marker, ms=3, color=color, alpha=0.8)

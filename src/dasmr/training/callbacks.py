@@ -8,7 +8,7 @@ import signal
 import sys
 import time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from multiprocessing import active_children, get_context
 from multiprocessing.pool import AsyncResult, Pool
 from multiprocessing.process import BaseProcess
@@ -20,13 +20,22 @@ from stable_baselines3.common.callbacks import BaseCallback
 from tqdm import tqdm
 
 from dasmr.deploy.export import export_policy
+from dasmr.deploy.numpy_policy import NumpyPolicy
 from dasmr.envs.config import EnvConfig
 from dasmr.evaluation.evaluate import goal_set_metrics
 from dasmr.evaluation.goalsets import unseen_goals
+from dasmr.training.averaging import ActorAverage
 from dasmr.training.checkpoint import save_checkpoint
 from dasmr.training.config import ValidationConfig
 from dasmr.training.monitor import Episode, EpisodeLog
-from dasmr.training.validation_log import BEST_MODEL, ValidationLog, ValidationRow, validation_due
+from dasmr.training.validation_log import (
+    AVERAGE,
+    BEST_MODEL,
+    CURRENT,
+    ValidationLog,
+    ValidationRow,
+    validation_due,
+)
 
 
 class EpisodeLogger(BaseCallback):
@@ -69,7 +78,8 @@ class EpisodeLogger(BaseCallback):
 
 
 class Checkpointer(BaseCallback):
-    """Saves model, replay buffer and log state every ``every`` steps, and stops on a signal.
+    """Saves model, replay buffer and log state (and the actor's moving average, if the run keeps
+    one) every ``every`` steps, and stops on a signal.
 
     Saving happens when a rollout starts: SB3 stores a step's transition after ``on_step`` and
     trains after the rollout, so only then do step counter, buffer and gradient steps agree.
@@ -78,10 +88,17 @@ class Checkpointer(BaseCallback):
     """
 
     def __init__(
-        self, run_dir: Path, every: int, keep: int, episodes: EpisodeLogger, stopper: StopOnSignal
+        self,
+        run_dir: Path,
+        every: int,
+        keep: int,
+        episodes: EpisodeLogger,
+        stopper: StopOnSignal,
+        average: ActorAverage | None = None,
     ) -> None:
         super().__init__()
         self.run_dir = run_dir
+        self.average = average
         self.every = every
         self.keep = keep
         self.episodes = episodes
@@ -107,7 +124,11 @@ class Checkpointer(BaseCallback):
         if self.model.num_timesteps == self.last_saved_step:
             return
         meta = {"log": self.episodes.log.state(self.episodes.elapsed_s())}
-        save_checkpoint(self.run_dir, self.model, meta, self.keep)
+        extras = {}
+        if self.average is not None:
+            self.average.update(self.model)  # idempotent: the validator may not have run yet
+            extras[ActorAverage.FILE] = self.average.to_bytes()
+        save_checkpoint(self.run_dir, self.model, meta, self.keep, extras)
         self.last_saved_step = self.model.num_timesteps
 
 
@@ -124,9 +145,14 @@ class Validator(BaseCallback):
     when its validation starts, and the finished validation is recorded at a later rollout start
     (at most one is in flight). Call :meth:`wait` before reading the log and :meth:`close` at the
     end of training.
+
+    With an :class:`~dasmr.training.averaging.ActorAverage` it folds the actor into the average
+    after every update phase, and each validation validates both actors: a row each (current
+    first, so a tie keeps the current actor), either of which may become the best model.
     """
 
     CANDIDATE = "validation_candidate.zip"
+    AVERAGE_CANDIDATE = "validation_candidate_average.zip"
 
     def __init__(
         self,
@@ -134,9 +160,11 @@ class Validator(BaseCallback):
         env_config: EnvConfig,
         config: ValidationConfig,
         clock: Callable[[], float],
+        average: ActorAverage | None = None,
     ) -> None:
         super().__init__()
         self.run_dir = run_dir
+        self.average = average
         self.every = config.every_steps
         self.in_background = config.in_background
         self.goals = unseen_goals(env_config, config.episodes, config.goal_seed)
@@ -148,8 +176,9 @@ class Validator(BaseCallback):
         self._pool: Pool | None = None
         self._workers: list[BaseProcess] = []
         """The pool's worker processes, watched so that a killed one cannot hang :meth:`wait`."""
-        self._pending: tuple[AsyncResult[dict[str, object]], int, float] | None = None
-        """The validation in flight: its result, step and wall-clock time at its start."""
+        self._pending: tuple[AsyncResult[list[dict[str, object]]], list[str], int, float] | None = None
+        """The validation in flight: its result (metrics per actor), the actors, step and
+        wall-clock time at its start."""
 
     def _on_training_start(self) -> None:
         # The last validation kept in the log (restored to the checkpoint on resume), not the
@@ -158,6 +187,8 @@ class Validator(BaseCallback):
         self.last_step = rows[-1].steps if rows else 0
 
     def _on_rollout_start(self) -> None:
+        if self.average is not None:
+            self.average.update(self.model)
         if self._pending is not None and self._pending[0].ready():
             self.wait()
         if validation_due(self.model.num_timesteps, self.last_step, self.every):
@@ -171,22 +202,30 @@ class Validator(BaseCallback):
 
         In the background this starts the validation (after the one in flight is recorded).
         """
-        policy = export_policy(self.model, {"source": str(self.run_dir)})
         step, wall_time_s = int(self.model.num_timesteps), round(self.clock(), 3)
         self.last_step = step
+        policies = {CURRENT: export_policy(self.model, {"source": str(self.run_dir)})}
+        if self.average is not None:
+            self.average.update(self.model)  # the updates since the last rollout (end of training)
+            with self.average.installed(self.model):
+                policies[AVERAGE] = export_policy(self.model, {"source": str(self.run_dir), "actor": AVERAGE})
         if not self.in_background:
-            self._record(goal_set_metrics(policy, self.env_config, self.goals), step, wall_time_s, None)
+            for actor, policy in policies.items():
+                metrics = goal_set_metrics(policy, self.env_config, self.goals)
+                self._record(metrics, step, wall_time_s, actor, None)
             return
         self.wait()
-        self.model.save(self.run_dir / self.CANDIDATE)
+        for actor in policies:
+            self._save(actor, self._candidate(actor))
         if self._pool is not None and not any(worker.is_alive() for worker in self._workers):
             self.close()  # its worker died while idle: a new pool, whose worker wait() can watch
         if self._pool is None:
             before = set(active_children())
             self._pool = get_context("spawn").Pool(1, initializer=_ignore_interrupt)
             self._workers = [p for p in active_children() if p not in before]
-        result = self._pool.apply_async(goal_set_metrics, (policy, self.env_config, self.goals))
-        self._pending = (result, step, wall_time_s)
+        task = (list(policies.values()), self.env_config, self.goals)
+        result = self._pool.apply_async(_metrics_of_each, task)
+        self._pending = (result, list(policies), step, wall_time_s)
 
     def wait(self) -> None:
         """Record the validation in flight, if any, once it has finished (blocks until then).
@@ -197,7 +236,7 @@ class Validator(BaseCallback):
         """
         if self._pending is None:
             return
-        result, step, wall_time_s = self._pending
+        result, actors, step, wall_time_s = self._pending
         while not result.ready():
             if not any(worker.is_alive() for worker in self._workers):
                 warnings.warn(
@@ -210,7 +249,8 @@ class Validator(BaseCallback):
                 return
             result.wait(timeout=1.0)
         self._pending = None
-        self._record(result.get(), step, wall_time_s, self.run_dir / self.CANDIDATE)
+        for actor, metrics in zip(actors, result.get(), strict=True):
+            self._record(metrics, step, wall_time_s, actor, self._candidate(actor))
 
     def close(self) -> None:
         """Stop the worker; a validation still in flight is dropped, with its model snapshot
@@ -220,13 +260,28 @@ class Validator(BaseCallback):
             self._pool.join()
             self._pool, self._workers = None, []
         if self._pending is not None:
+            for actor in self._pending[1]:
+                self._candidate(actor).unlink(missing_ok=True)
             self._pending = None
-            (self.run_dir / self.CANDIDATE).unlink(missing_ok=True)
+
+    def _candidate(self, actor: str) -> Path:
+        """Where the model of ``actor`` waits for its background validation."""
+        return self.run_dir / (self.AVERAGE_CANDIDATE if actor == AVERAGE else self.CANDIDATE)
+
+    def _save(self, actor: str, path: Path) -> None:
+        """Save the model with ``actor`` (the current one or the average) as its actor."""
+        if actor == AVERAGE:
+            assert self.average is not None
+            with self.average.installed(self.model):
+                self.model.save(path)
+        else:
+            self.model.save(path)
 
     def _record(
-        self, metrics: dict[str, object], step: int, wall_time_s: float, snapshot: Path | None
+        self, metrics: dict[str, object], step: int, wall_time_s: float, actor: str, snapshot: Path | None
     ) -> None:
-        """Log one validation's row; keep its model (``snapshot``, or the current one) if best."""
+        """Log one validation's row; keep its model (``snapshot``, or the model now with that
+        actor) if best."""
         row = ValidationRow(
             steps=step,
             wall_time_s=wall_time_s,
@@ -235,18 +290,27 @@ class Validator(BaseCallback):
             spl=round(float(metrics["spl"]), 4),
             collision_rate=float(metrics["collision_rate"]),
             stall_rate=float(metrics["stall_rate"]),
+            actor=actor,
         )
         if self.log.add(row):
             if snapshot is None:
                 snapshot = self.run_dir / "best_model.tmp.zip"
-                self.model.save(snapshot)
+                self._save(actor, snapshot)
             os.replace(snapshot, self.run_dir / BEST_MODEL)
             self.log.mark_best(row)
         elif snapshot is not None:
             snapshot.unlink()
+        prefix = "validation" if actor == CURRENT else f"validation_{actor}"
         for key in ("success_rate", "ae_mean", "spl", "collision_rate"):
-            self.logger.record(f"validation/{key}", getattr(row, key))
+            self.logger.record(f"{prefix}/{key}", getattr(row, key))
         self.logger.dump(row.steps)
+
+
+def _metrics_of_each(
+    policies: list[NumpyPolicy], env_config: EnvConfig, goals: Sequence[tuple[float, float]]
+) -> list[dict[str, object]]:
+    """In the validation worker: the goal-set metrics of each policy, in order."""
+    return [goal_set_metrics(policy, env_config, goals) for policy in policies]
 
 
 def _ignore_interrupt() -> None:

@@ -1,7 +1,8 @@
 """Atomic checkpoints of a run: model, replay buffer and the logger's state, found again on resume.
 
 A checkpoint is a folder ``checkpoints/step_<N>/`` holding ``model.zip``, ``replay_buffer.pkl``
-and ``meta.json``. Every file is written under a temporary name and renamed into place, and
+and ``meta.json`` (and any extra state a run keeps beside its model, such as the actor's moving
+average). Every file is written under a temporary name and renamed into place, and
 ``meta.json`` is written last: a folder without it (a run killed mid-save) is not a checkpoint.
 """
 
@@ -10,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -47,8 +49,17 @@ def _atomic_write_text(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def save_checkpoint(run_dir: Path, model: OffPolicyAlgorithm, meta: dict[str, Any], keep: int) -> Checkpoint:
-    """Write a checkpoint of ``model`` at its current step, then prune older ones."""
+def save_checkpoint(
+    run_dir: Path,
+    model: OffPolicyAlgorithm,
+    meta: dict[str, Any],
+    keep: int,
+    extras: Mapping[str, bytes] | None = None,
+) -> Checkpoint:
+    """Write a checkpoint of ``model`` at its current step, then prune older ones.
+
+    ``extras`` maps file names to contents written into the checkpoint folder too (before
+    ``meta.json``, so a complete checkpoint has them)."""
     step = int(model.num_timesteps)
     folder = run_dir / CHECKPOINTS / f"step_{step:09d}"
     folder.mkdir(parents=True, exist_ok=True)
@@ -58,6 +69,10 @@ def save_checkpoint(run_dir: Path, model: OffPolicyAlgorithm, meta: dict[str, An
     tmp_buffer = folder / "replay_buffer.tmp.pkl"
     model.save_replay_buffer(tmp_buffer)
     os.replace(tmp_buffer, folder / BUFFER)
+    for name, data in (extras or {}).items():
+        tmp_extra = folder / f"{name}.tmp"
+        tmp_extra.write_bytes(data)
+        os.replace(tmp_extra, folder / name)
     full_meta = {**meta, "step": step}
     _atomic_write_text(folder / META, json.dumps(full_meta, indent=2))
     for old in list_checkpoints(run_dir)[:-keep]:

@@ -145,6 +145,12 @@ class ValidationConfig:
     (benchmarks/validation_overlap.py, docs/benchmarks.md), 1.8 s with the worker.
     The rows and the best model are the same either way; the model is snapshotted when its
     validation starts and kept as ``best_model.zip`` if its row wins."""
+    average_decay: float | None = None
+    """Also validate an exponential moving average of the actor (its weights and BatchRenorm
+    statistics; :mod:`dasmr.training.averaging`), with this weight kept per gradient step
+    (0.9998: a horizon of about 5,000 updates). Each validation then writes a row for the current
+    actor and one for the average (column ``actor``), and either may become ``best_model.zip``;
+    training itself is unchanged. null: the current actor only."""
 
 
 @dataclass(frozen=True)
@@ -252,6 +258,17 @@ def _validate_validation(config: RunConfig) -> None:
         raise ValueError(
             f"validation.goal_seed ({v.goal_seed}) equals {which}: choosing the best model on a "
             "goal set that is reported would flatter it; pick another seed"
+        )
+    decay = v.average_decay
+    numeric = isinstance(decay, int | float) and not isinstance(decay, bool)
+    if decay is not None and not (numeric and 0 < decay < 1):
+        raise ValueError(
+            f"validation.average_decay must be a number in (0, 1), e.g. 0.9998, or null (off), got {decay!r}"
+        )
+    if decay is not None and v.every_steps == 0:
+        raise ValueError(
+            "validation.average_decay keeps an average of the actor for validation, which is off "
+            "(validation.every_steps = 0): set every_steps, or average_decay to null"
         )
 
 

@@ -98,13 +98,16 @@ def append_row(path: Path, fields: tuple[str, ...], row: dict[str, Any]) -> None
         writer.writerow(row)
 
 
-def drop_rows_after(path: Path, fields: tuple[str, ...], step: int) -> None:
-    """Keep only the rows of a run's CSV log with ``steps <= step`` (a resume from that step)."""
+def drop_rows_after(path: Path, fields: tuple[str, ...], step: int, restval: str = "") -> None:
+    """Keep only the rows of a run's CSV log with ``steps <= step`` (a resume from that step).
+
+    The file is rewritten with ``fields`` as its header; a column the old file lacks is filled
+    with ``restval``."""
     if not path.exists():
         return
     with open(path, newline="") as handle:
         rows = [r for r in csv.DictReader(handle) if int(r["steps"]) <= step]
     with open(path, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=fields)
+        writer = csv.DictWriter(handle, fieldnames=fields, restval=restval)
         writer.writeheader()
         writer.writerows(rows)

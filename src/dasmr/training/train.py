@@ -17,6 +17,7 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from dasmr.envs.config import EnvConfig
 from dasmr.envs.dasmr_env import DASMRGoalEnv
 from dasmr.training.algorithms import algorithm_class, scheduled_lr_kwargs
+from dasmr.training.averaging import ActorAverage
 from dasmr.training.callbacks import Checkpointer, EpisodeLogger, ProgressBar, StopOnSignal, Validator
 from dasmr.training.checkpoint import latest_checkpoint
 from dasmr.training.config import RunConfig, auto_or_number
@@ -161,14 +162,25 @@ def train(
         # A new goal sequence: replaying the first episodes' goals would bias the buffer.
         model.set_random_seed(config.algo.seed + checkpoint.step)
 
-    # 4. Callbacks: episode log, checkpoints, validation, progress bar, clean stop on Ctrl-C.
+    # 4. Callbacks: episode log, checkpoints, validation (of the actor and, if asked, its moving
+    # average, restored with the checkpoint), progress bar, clean stop on Ctrl-C.
+    average = None
+    if config.validation.average_decay is not None:
+        average = ActorAverage(config.validation.average_decay)
+        saved_average = checkpoint.path / ActorAverage.FILE if checkpoint is not None else None
+        if saved_average is not None and saved_average.is_file():
+            average.restore(saved_average.read_bytes())
     episodes = EpisodeLogger(log)
     stopper = StopOnSignal()
     checkpointer = Checkpointer(
-        run_dir, config.log.checkpoint_every_steps, config.log.keep_checkpoints, episodes, stopper
+        run_dir, config.log.checkpoint_every_steps, config.log.keep_checkpoints, episodes, stopper, average
     )
     validator = Validator(
-        run_dir, config.env, config.validation, lambda: log.wall_time_offset_s + episodes.elapsed_s()
+        run_dir,
+        config.env,
+        config.validation,
+        lambda: log.wall_time_offset_s + episodes.elapsed_s(),
+        average,
     )
     if checkpoint is not None:
         validator.log.restore(checkpoint.step)

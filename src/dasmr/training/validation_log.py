@@ -19,7 +19,11 @@ from dasmr.training.monitor import append_row, drop_rows_after
 VALIDATION_CSV = "validation.csv"
 BEST_MODEL = "best_model.zip"
 BEST_META = "best.json"
-FIELDS = ("steps", "wall_time_s", "success_rate", "ae_mean", "spl", "collision_rate", "stall_rate")
+FIELDS = ("steps", "wall_time_s", "success_rate", "ae_mean", "spl", "collision_rate", "stall_rate", "actor")
+CURRENT, AVERAGE = "current", "average"
+"""The ``actor`` of a row: the actor training updates, or its moving average
+(``validation.average_decay``, :mod:`dasmr.training.averaging`)."""
+NUMERIC = FIELDS[1:-1]
 
 
 @dataclass(frozen=True)
@@ -33,6 +37,8 @@ class ValidationRow:
     spl: float
     collision_rate: float
     stall_rate: float
+    actor: str = CURRENT
+    """Which actor was validated: :data:`CURRENT` or :data:`AVERAGE`."""
 
     def beats(self, other: ValidationRow | None) -> bool:
         """Higher success rate, or the same with a smaller mean final distance."""
@@ -64,11 +70,12 @@ class ValidationLog:
     def restore(self, step: int) -> None:
         """Continue a run resumed from its checkpoint at ``step``.
 
-        Rows validated after the checkpoint are dropped, as the progress CSV's are. The best model
+        Rows validated after the checkpoint are dropped, as the progress CSV's are (a CSV written
+        before the ``actor`` column existed gets it, as :data:`CURRENT`). The best model
         is kept even if it came from those dropped steps: it is a real actor of this run, and
         deleting a saved model on resume would lose work. Later rows must beat it to replace it.
         """
-        drop_rows_after(self.csv_path, FIELDS, step)
+        drop_rows_after(self.csv_path, FIELDS, step, restval=CURRENT)
         if self.best_path.is_file():
             self.best = ValidationRow(**json.loads(self.best_path.read_text()))
 
@@ -85,14 +92,16 @@ def validation_due(step: int, last_validated_step: int, every_steps: int) -> boo
 
 
 def read_validation_rows(path: Path) -> list[ValidationRow]:
-    """The rows of a ``validation.csv`` (empty when the file does not exist)."""
+    """The rows of a ``validation.csv`` (empty when the file does not exist); rows written
+    before the ``actor`` column existed are the current actor's."""
     if not Path(path).is_file():
         return []
     with open(path, newline="") as handle:
         return [
             ValidationRow(
                 steps=int(r["steps"]),
-                **{k: float(r[k]) for k in FIELDS if k != "steps"},
+                **{k: float(r[k]) for k in NUMERIC},
+                actor=r.get("actor") or CURRENT,
             )
             for r in csv.DictReader(handle)
         ]
