@@ -37,6 +37,8 @@ def test_fast_keeps_the_papers_task_reward_and_method():
     assert f.algo.gradient_steps / f.algo.train_freq == 0.5  # half an update per env step
     assert f.algo.policy_delay == 1  # ... and an actor update at each of them
     assert f.validation.every_steps > 0  # the best validated actor is kept
+    assert f.validation.average_decay == 0.9998  # ... or its moving average, if that validates better
+    assert p.validation.average_decay is None  # the paper's preset validates its actor alone
     assert (f.algo.learning_rate, f.algo.learning_rate_final) == (3e-4, 3e-5)  # annealed ...
     assert f.algo.learning_rate_anneal_start_fraction == 0.8  # ... over the last 100k steps
     assert f.networks.actor_units == p.networks.actor_units
@@ -47,6 +49,7 @@ def test_baseline_fast_is_the_baseline_on_the_fast_budget():
     assert bf.env == b.env and bf.her == b.her and bf.algo.algorithm == "sac"
     assert bf.networks == f.networks and bf.algo.total_timesteps == f.algo.total_timesteps
     assert bf.algo.learning_rate_final is None  # SAC's constant step size, as the baseline's
+    assert bf.validation == b.validation  # and its validation: the actor alone
 
 
 @pytest.mark.parametrize("name", sorted(PRESETS))

@@ -55,6 +55,12 @@ def fast() -> RunConfig:
       good as them (+6 points over the constant rate's final models; rows 43-46). From scratch
       (rows 49-51) the final models fell 5-15 points below the best validated ones, so the run's
       ``best_model.zip`` is the one to use.
+    * a moving average of the actor (weights and BatchRenorm statistics, 0.9998 per update: about
+      10,000 steps) validated beside it, either kept as ``best_model.zip``
+      (``validation.average_decay``; training unchanged): on two seeds, whose current actors'
+      validations are the session-12 runs' to the digit, it validated higher at 14 of 22
+      validations from 250k on; its best reached 94 / 95 % (seed 5, against 84 / 89 %) and
+      56 / 65 % (seed 6, against 59 / 61 %) on the seen / unseen goals (rows 60-61).
     """
     return RunConfig(
         algo=AlgoConfig(
@@ -68,6 +74,7 @@ def fast() -> RunConfig:
         ),
         her=HerConfig(relabelled_success_terminates=True),
         networks=NetworkConfig(critic_units=(256, 256)),
+        validation=ValidationConfig(average_decay=0.9998),
     )
 
 
