@@ -53,14 +53,17 @@ class ActorAverage:
     def update(self, model: Any) -> None:
         """Fold in the model's current actor, weighted by the updates made since the last call.
 
-        The first call (or the first after training starts updating) copies the actor."""
-        state = model.policy.actor_state
+        The first call copies the actor; a call with no update since the last one changes nothing
+        (and copies nothing from the device: the checkpoint and the validation call it again)."""
         n_updates = int(model._n_updates)
+        if self.started and n_updates <= self.n_updates:
+            return
+        state = model.policy.actor_state
         params = jax.device_get(state.params)
         stats = jax.device_get(getattr(state, "batch_stats", None) or {})
         if not self.started:
             self.params, self.batch_stats = params, stats
-        elif n_updates > self.n_updates:
+        else:
             kept = self.decay ** (n_updates - self.n_updates)
 
             def mix(avg: Any, cur: Any) -> Any:
