@@ -147,8 +147,9 @@ class Validator(BaseCallback):
     end of training.
 
     With an :class:`~dasmr.training.averaging.ActorAverage` it folds the actor into the average
-    after every update phase, and each validation validates both actors: a row each (current
-    first, so a tie keeps the current actor), either of which may become the best model.
+    after every update phase, and each validation from ``config.average_from_steps`` on
+    validates both actors: a row each (current first, so a tie keeps the current actor), either of
+    which may become the best model.
     """
 
     CANDIDATE = "validation_candidate.zip"
@@ -165,6 +166,7 @@ class Validator(BaseCallback):
         super().__init__()
         self.run_dir = run_dir
         self.average = average
+        self.average_from = config.average_from_steps
         self.every = config.every_steps
         self.in_background = config.in_background
         self.goals = unseen_goals(env_config, config.episodes, config.goal_seed)
@@ -205,7 +207,7 @@ class Validator(BaseCallback):
         step, wall_time_s = int(self.model.num_timesteps), round(self.clock(), 3)
         self.last_step = step
         policies = {CURRENT: export_policy(self.model, {"source": str(self.run_dir)})}
-        if self.average is not None:
+        if self.average is not None and step >= self.average_from:
             self.average.update(self.model)  # the updates since the last rollout (end of training)
             with self.average.installed(self.model):
                 policies[AVERAGE] = export_policy(self.model, {"source": str(self.run_dir), "actor": AVERAGE})

@@ -151,6 +151,11 @@ class ValidationConfig:
     (0.9998: a horizon of about 5,000 updates). Each validation then writes a row for the current
     actor and one for the average (column ``actor``), and either may become ``best_model.zip``;
     training itself is unchanged. null: the current actor only."""
+    average_from_steps: int = 0
+    """Validate the average only at validations from this many environment steps on; it is
+    folded from the first update, so it has its full horizon by then. Early validations of a
+    run score little and their failing episodes run to the step limit, so skipping the average
+    there saves most of its rollouts. Ignored when ``average_decay`` is null."""
 
 
 @dataclass(frozen=True)
@@ -264,6 +269,18 @@ def _validate_validation(config: RunConfig) -> None:
     if decay is not None and not (numeric and 0 < decay < 1):
         raise ValueError(
             f"validation.average_decay must be a number in (0, 1), e.g. 0.9998, or null (off), got {decay!r}"
+        )
+    start = v.average_from_steps
+    if not isinstance(start, int) or isinstance(start, bool) or start < 0:
+        raise ValueError(
+            "validation.average_from_steps must be an integer >= 0 (0: from the first validation), "
+            f"got {start!r}"
+        )
+    if decay is not None and start > config.algo.total_timesteps:
+        raise ValueError(
+            f"validation.average_from_steps ({start}) is beyond algo.total_timesteps "
+            f"({config.algo.total_timesteps}): the average would never be validated; lower it, or set "
+            "validation.average_decay to null"
         )
     if decay is not None and v.every_steps == 0:
         raise ValueError(
