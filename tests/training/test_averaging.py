@@ -104,22 +104,17 @@ def test_config_refuses_an_average_without_validation():
         apply_overrides(smoke(), ["validation.average_decay=0.99", "validation.every_steps=0"])
 
 
-@pytest.mark.parametrize("start", ["-1", "2.5", "true", "401"])
-def test_config_refuses_an_average_start_that_is_not_a_step_of_the_run(start):
-    with pytest.raises(ValueError, match="average_from_steps"):
-        averaged(**{"validation.average_from_steps": start})
-
-
-def test_an_average_start_is_ignored_without_an_average():
-    config = averaged(**{"validation.average_decay": "null", "validation.average_from_steps": "401"})
-    assert config.validation.average_from_steps == 401
+@pytest.mark.parametrize("start", ["-0.1", "1", "2.5", "true", '"x"'])
+def test_config_refuses_an_average_start_outside_the_run(start):
+    with pytest.raises(ValueError, match="average_start_fraction"):
+        averaged(**{"validation.average_start_fraction": start})
 
 
 def test_the_average_is_validated_from_its_start_step_with_its_whole_history(averaged_run, tmp_path):
     """Rows before the start are the current actor's alone; from it on, both actors' rows are the
     ones of a run validating the average throughout: it was folded from the first update."""
     run_dir = tmp_path / "late"
-    train(averaged(**{"validation.average_from_steps": "300"}), run_dir, progress=False)
+    train(averaged(**{"validation.average_start_fraction": "0.75"}), run_dir, progress=False)
     rows = read_validation_rows(run_dir / VALIDATION_CSV)
     assert [(r.steps // 150, r.actor) for r in rows] == [
         (1, CURRENT),

@@ -38,7 +38,7 @@ def test_fast_keeps_the_papers_task_reward_and_method():
     assert f.algo.policy_delay == 1  # ... and an actor update at each of them
     assert f.validation.every_steps > 0  # the best validated actor is kept
     assert f.validation.average_decay == 0.9998  # ... or its moving average, if that validates better
-    assert f.validation.average_from_steps == f.algo.total_timesteps // 2  # ... in the run's second half
+    assert f.validation.average_start_fraction == 0.5  # ... in the run's second half
     assert p.validation.average_decay is None  # the paper's preset validates its actor alone
     assert (f.algo.learning_rate, f.algo.learning_rate_final) == (3e-4, 3e-5)  # annealed ...
     assert f.algo.learning_rate_anneal_start_fraction == 0.8  # ... over the last 100k steps

@@ -147,9 +147,9 @@ class Validator(BaseCallback):
     end of training.
 
     With an :class:`~dasmr.training.averaging.ActorAverage` it folds the actor into the average
-    after every update phase, and each validation from ``config.average_from_steps`` on
-    validates both actors: a row each (current first, so a tie keeps the current actor), either of
-    which may become the best model.
+    after every update phase, and each validation from ``config.average_start_fraction`` of
+    ``total_timesteps`` on validates both actors: a row each (current first, so a tie keeps the
+    current actor), either of which may become the best model.
     """
 
     CANDIDATE = "validation_candidate.zip"
@@ -162,11 +162,13 @@ class Validator(BaseCallback):
         config: ValidationConfig,
         clock: Callable[[], float],
         average: ActorAverage | None = None,
+        total_timesteps: int = 0,
     ) -> None:
         super().__init__()
         self.run_dir = run_dir
         self.average = average
-        self.average_from = config.average_from_steps
+        self.average_from = config.average_start_fraction * total_timesteps
+        """The first step whose validation rolls out the average too."""
         self.every = config.every_steps
         self.in_background = config.in_background
         self.goals = unseen_goals(env_config, config.episodes, config.goal_seed)

@@ -151,11 +151,12 @@ class ValidationConfig:
     (0.9998: a horizon of about 5,000 updates). Each validation then writes a row for the current
     actor and one for the average (column ``actor``), and either may become ``best_model.zip``;
     training itself is unchanged. null: the current actor only."""
-    average_from_steps: int = 0
-    """Validate the average only at validations from this many environment steps on; it is
+    average_start_fraction: float = 0.0
+    """Validate the average only at validations from this share of ``algo.total_timesteps`` on
+    (0.5: the second half of the run; a resume with a new total moves the start with it); it is
     folded from the first update, so it has its full horizon by then. Early validations of a
     run score little and their failing episodes run to the step limit, so skipping the average
-    there saves most of its rollouts. Ignored when ``average_decay`` is null."""
+    there saves its longest rollouts. Ignored when ``average_decay`` is null."""
 
 
 @dataclass(frozen=True)
@@ -270,17 +271,11 @@ def _validate_validation(config: RunConfig) -> None:
         raise ValueError(
             f"validation.average_decay must be a number in (0, 1), e.g. 0.9998, or null (off), got {decay!r}"
         )
-    start = v.average_from_steps
-    if not isinstance(start, int) or isinstance(start, bool) or start < 0:
+    start = v.average_start_fraction
+    if isinstance(start, bool) or not isinstance(start, int | float) or not 0 <= start < 1:
         raise ValueError(
-            "validation.average_from_steps must be an integer >= 0 (0: from the first validation), "
-            f"got {start!r}"
-        )
-    if decay is not None and start > config.algo.total_timesteps:
-        raise ValueError(
-            f"validation.average_from_steps ({start}) is beyond algo.total_timesteps "
-            f"({config.algo.total_timesteps}): the average would never be validated; lower it, or set "
-            "validation.average_decay to null"
+            "validation.average_start_fraction must lie in [0, 1) (a share of the run; 0: from the "
+            f"first validation), got {start!r}"
         )
     if decay is not None and v.every_steps == 0:
         raise ValueError(

@@ -61,7 +61,7 @@ def fast() -> RunConfig:
       validations are the session-12 runs' to the digit, it validated higher at 14 of 22
       validations from 250k on; its best reached 94 / 95 % (seed 5, against 84 / 89 %) and
       56 / 65 % (seed 6, against 59 / 61 %) on the seen / unseen goals (rows 60-61). It is
-      validated from 250k on only (``validation.average_from_steps``): the best models of rows
+      validated from 250k on only (``validation.average_start_fraction``): the best models of rows
       60-62 came from 425-475k, and validating it throughout made a timed run 46.3 min (row 62).
     """
     return RunConfig(
@@ -76,7 +76,7 @@ def fast() -> RunConfig:
         ),
         her=HerConfig(relabelled_success_terminates=True),
         networks=NetworkConfig(critic_units=(256, 256)),
-        validation=ValidationConfig(average_decay=0.9998, average_from_steps=250_000),
+        validation=ValidationConfig(average_decay=0.9998, average_start_fraction=0.5),
     )
 
 

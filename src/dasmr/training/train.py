@@ -181,6 +181,7 @@ def train(
         config.validation,
         lambda: log.wall_time_offset_s + episodes.elapsed_s(),
         average,
+        config.algo.total_timesteps,
     )
     if checkpoint is not None:
         validator.log.restore(checkpoint.step)
