@@ -201,3 +201,30 @@ def test_a_resumed_run_continues_its_average_from_the_checkpoint(tmp_path):
     assert [r.actor for r in last["kept"]] == [CURRENT, AVERAGE] and last["kept"][0].steps == 500
     assert last["kept"][0] == replace(last["dropped"][0], wall_time_s=last["kept"][0].wall_time_s)
     assert replace(last["kept"][1], wall_time_s=0.0) != replace(last["dropped"][1], wall_time_s=0.0)
+
+
+def test_a_resume_with_a_new_total_moves_the_average_start_with_it(tmp_path):
+    """The start is a share of the run's total as SB3 hands it to the callbacks: resumed at 400
+    with a total of 1000, half the run is 500 steps, so the validation at 450 is the current
+    actor's alone although the first 400 steps (start 200) validated the average at 300 and 400."""
+    run_dir = tmp_path / "run"
+    sets = {"validation.average_start_fraction": "0.5", "log.checkpoint_every_steps": 400}
+    train(averaged(steps=400, **sets), run_dir, progress=False)
+    train(None, run_dir, resume=True, progress=False, total_timesteps=1000)
+    rows = read_validation_rows(run_dir / VALIDATION_CSV)
+    assert [(r.steps // 150, r.actor) for r in rows] == [
+        (1, CURRENT),
+        (2, CURRENT),
+        (2, AVERAGE),
+        (2, CURRENT),
+        (2, AVERAGE),
+        (3, CURRENT),
+        (4, CURRENT),
+        (4, AVERAGE),
+        (5, CURRENT),
+        (5, AVERAGE),
+        (6, CURRENT),
+        (6, AVERAGE),
+        (6, CURRENT),
+        (6, AVERAGE),
+    ], [(r.steps, r.actor) for r in rows]

@@ -1,4 +1,6 @@
 import json
+import re
+from dataclasses import replace
 
 import pytest
 
@@ -112,6 +114,21 @@ def test_overrides_are_typed():
 def test_bad_overrides_name_the_field(override, message):
     with pytest.raises(ValueError, match=message):
         apply_overrides(preset("paper"), [override])
+
+
+SHARES = ["algo.learning_rate_anneal_start_fraction", "validation.average_start_fraction"]
+
+
+@pytest.mark.parametrize("field", SHARES)
+@pytest.mark.parametrize("value", [True, "0.5", float("nan"), 1.0, -0.25])
+def test_a_share_of_the_run_built_in_python_is_checked_alike(field, value):
+    """Both shares of the run go through one check, which a config built in Python (no override
+    parsing; a RunConfig checks itself when built) meets too: booleans, text, NaN and values
+    outside [0, 1) are refused."""
+    section, name = field.split(".")
+    config = apply_overrides(preset("fast"), [])
+    with pytest.raises(ValueError, match=re.escape(f"{field} must lie in [0, 1)")):
+        replace(config, **{section: replace(getattr(config, section), **{name: value})})
 
 
 def test_unknown_preset():

@@ -90,3 +90,41 @@ def test_saved_model_holds_no_numpy_copy(tmp_path):
     data, _, _ = load_from_zip_file(tmp_path / "model.zip")
     assert data["numpy_exploration"] is True
     assert not {"_numpy_actor", "_numpy_actor_source", "_numpy_rng"} & set(data)
+
+
+def _greedy_flags(model, one, episodes: int) -> list[bool]:
+    """For each episode number, whether all of three training actions were the deterministic one
+    (a greedy episode) or all differed from it (a sampled one); fails on a mixed episode."""
+    flags = []
+    for episode in range(episodes):
+        model._episode_num = episode  # what SB3's rollout loop counts finished episodes in
+        mode = model.predict(one, deterministic=True)[0]
+        close = [np.allclose(model.predict(one, deterministic=False)[0], mode, atol=1e-5) for _ in range(3)]
+        assert len(set(close)) == 1, f"episode {episode} mixed greedy and sampled actions"
+        flags.append(close[0])
+    return flags
+
+
+@pytest.mark.parametrize("numpy_exploration", [True, False])
+def test_greedy_episodes_act_deterministically_at_the_drawn_share(tmp_path, numpy_exploration):
+    model = _model(tmp_path, numpy_exploration=numpy_exploration)
+    one = {k: v[0] for k, v in _observations(model, 1, seed=2).items()}
+    assert not any(_greedy_flags(model, one, 30)), "share 0 must sample every episode"
+    model.greedy_episode_share = 0.3
+    flags = _greedy_flags(model, one, 300)
+    assert 0.2 < np.mean(flags) < 0.4, np.mean(flags)  # 0.3 ± 4 binomial standard errors
+    model.set_random_seed(7)  # a resume's reseeding: the draws repeat for the same seed
+    first = _greedy_flags(model, one, 40)
+    model.set_random_seed(7)
+    assert _greedy_flags(model, one, 40) == first
+
+
+def test_saved_model_holds_no_greedy_draws(tmp_path):
+    model = _model(tmp_path, greedy_episode_share=0.5)
+    model.greedy_episode_share = 0.5
+    model.predict({k: v[0] for k, v in _observations(model, 1).items()}, deterministic=False)
+    assert model._greedy_episode is not None
+    model.save(tmp_path / "model.zip")
+    data, _, _ = load_from_zip_file(tmp_path / "model.zip")
+    assert data["greedy_episode_share"] == 0.5
+    assert not {"_greedy_rng", "_greedy_episode"} & set(data)

@@ -1,5 +1,6 @@
 """Resuming a run with a new total or schedule: what is refused, and that refusals write nothing."""
 
+import functools
 from dataclasses import replace
 
 import pytest
@@ -57,3 +58,18 @@ def test_extending_a_constant_rate_run_needs_no_start(tmp_path):
     write_json(tmp_path / CONFIG, constant)
     new = resume_config(tmp_path, constant, step=500, total_timesteps=800, overrides=[])
     assert new.algo.total_timesteps == 800 and new.algo.learning_rate_final is None
+
+
+def test_a_resumed_run_may_change_its_share_of_greedy_episodes(tmp_path):
+    """Greedy episodes act on the steps still to come only, so a resume may set them; other
+    exploration settings stay refused."""
+    write_json(tmp_path / CONFIG, ANNEALED)
+    resume = functools.partial(resume_config, tmp_path, step=300, total_timesteps=None)
+    new = resume(config=ANNEALED, overrides=["algo.greedy_episode_share=0.2"])
+    assert new.algo.greedy_episode_share == 0.2 and new.algo.total_timesteps == 500
+    assert load_run_config(tmp_path) == new
+    with pytest.raises(ValueError, match="can change only"):
+        resume(config=new, overrides=["algo.target_entropy=-4"])
+    with pytest.raises(ValueError, match=r"greedy_episode_share must lie in \[0, 1\)"):
+        resume(config=new, overrides=["algo.greedy_episode_share=1"])
+    assert load_run_config(tmp_path) == new

@@ -148,7 +148,7 @@ class Validator(BaseCallback):
 
     With an :class:`~dasmr.training.averaging.ActorAverage` it folds the actor into the average
     after every update phase, and each validation from ``config.average_start_fraction`` of
-    ``total_timesteps`` on validates both actors: a row each (current first, so a tie keeps the
+    the run's total steps on validates both actors: a row each (current first, so a tie keeps the
     current actor), either of which may become the best model.
     """
 
@@ -162,13 +162,14 @@ class Validator(BaseCallback):
         config: ValidationConfig,
         clock: Callable[[], float],
         average: ActorAverage | None = None,
-        total_timesteps: int = 0,
     ) -> None:
         super().__init__()
         self.run_dir = run_dir
         self.average = average
-        self.average_from = config.average_start_fraction * total_timesteps
-        """The first step whose validation rolls out the average too."""
+        self.average_start_fraction = config.average_start_fraction
+        self.average_from = 0.0
+        """The first step whose validation rolls out the average too; set from the run's total
+        when training starts (0, every validation, for a validator used outside training)."""
         self.every = config.every_steps
         self.in_background = config.in_background
         self.goals = unseen_goals(env_config, config.episodes, config.goal_seed)
@@ -189,6 +190,9 @@ class Validator(BaseCallback):
         # step training starts from: a run resumed mid-window validates where it would have.
         rows = self.log.rows()
         self.last_step = rows[-1].steps if rows else 0
+        # SB3 hands callbacks the run's whole total (a resume's remaining steps plus those done),
+        # so a resume with a new total moves the start with it.
+        self.average_from = self.average_start_fraction * int(self.locals["total_timesteps"])
 
     def _on_rollout_start(self) -> None:
         if self.average is not None:

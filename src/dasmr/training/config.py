@@ -93,6 +93,14 @@ class AlgoConfig:
     Gaussian SBX samples, from a numpy generator, about 0.4 ms per environment step cheaper on a
     CPU (:mod:`dasmr.training.exploration`). false: SBX's own JAX sampler. Held noise
     (``exploration_hold_steps`` > 1) always uses SBX's."""
+    greedy_episode_share: float = 0.0
+    """[probability, 0 to 1) Share of the training episodes (after ``learning_starts``) that act
+    greedily: each episode is drawn to do so with this probability, and its actions are then the
+    actor's mode, the deterministic action that validation and evaluation roll out, instead of
+    samples. Why: the deterministic actor drives into states the exploring one hardly visits (a
+    standing robot whose speed action flips sign every step, docs/training.md), where the replay
+    buffer holds nothing to train it on. 0: SAC's sampled actions throughout. A resumed run may
+    change it (``--set``); the training SR in progress.csv counts these episodes too."""
     ent_coef: str = "auto"
     """Entropy coefficient, "auto" to learn it, or a number as text ("0.1")."""
     target_entropy: str = "auto"
@@ -209,12 +217,9 @@ def validate(config: RunConfig) -> None:
     final = a.learning_rate_final
     if final is not None and not (math.isfinite(final) and final > 0):
         raise ValueError(f"algo.learning_rate_final must be positive (or null: constant), got {final}")
-    start = a.learning_rate_anneal_start_fraction
-    if not (math.isfinite(start) and 0.0 <= start < 1.0):
-        raise ValueError(
-            f"algo.learning_rate_anneal_start_fraction must lie in [0, 1) (a share of the run), got {start}"
-        )
-    if start and final is None:
+    _require_share("algo.learning_rate_anneal_start_fraction", a.learning_rate_anneal_start_fraction)
+    _require_share("algo.greedy_episode_share", a.greedy_episode_share, "a share of the episodes; 0: none")
+    if a.learning_rate_anneal_start_fraction and final is None:
         raise ValueError(
             "algo.learning_rate_anneal_start_fraction needs algo.learning_rate_final (the rate it anneals to)"
         )
@@ -271,17 +276,18 @@ def _validate_validation(config: RunConfig) -> None:
         raise ValueError(
             f"validation.average_decay must be a number in (0, 1), e.g. 0.9998, or null (off), got {decay!r}"
         )
-    start = v.average_start_fraction
-    if isinstance(start, bool) or not isinstance(start, int | float) or not 0 <= start < 1:
-        raise ValueError(
-            "validation.average_start_fraction must lie in [0, 1) (a share of the run; 0: from the "
-            f"first validation), got {start!r}"
-        )
+    _require_share("validation.average_start_fraction", v.average_start_fraction)
     if decay is not None and v.every_steps == 0:
         raise ValueError(
             "validation.average_decay keeps an average of the actor for validation, which is off "
             "(validation.every_steps = 0): set every_steps, or average_decay to null"
         )
+
+
+def _require_share(name: str, value: object, meaning: str = "a share of the run; 0: its start") -> None:
+    """``value`` is a share (by default of the run's total steps): a number in [0, 1)."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not 0 <= value < 1:
+        raise ValueError(f"{name} must lie in [0, 1) ({meaning}), got {value!r}")
 
 
 def _require_auto_or_number(name: str, value: str, *, initial_value_allowed: bool) -> None:

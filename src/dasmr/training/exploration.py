@@ -8,6 +8,10 @@ SBX samples it (BatchRenorm with its running statistics, folded into the dense l
 :func:`dasmr.deploy.export.fold_actor`), refreshed whenever the actor's parameters have changed.
 Only the random numbers differ: SBX's come from a JAX key, these from a numpy generator seeded
 with the model's seed.
+
+The same mixin runs a share of the training episodes greedily (``algo.greedy_episode_share``):
+their actions are the actor's mode, the deterministic action that evaluation rolls out, so that
+the states the evaluated actor drives into reach the replay buffer.
 """
 
 from __future__ import annotations
@@ -64,18 +68,31 @@ def gaussian_actor(model: Any) -> GaussianNumpyActor:
     )
 
 
+GREEDY_STREAM = 1
+"""Second entry of the seed of the generator that draws the greedy episodes, so that its draws
+never share a stream with the exploration noise's (seeded with the model's seed alone)."""
+
+
 class NumpyExploration:
     """Mixin for SBX's SAC and CrossQ: ``predict(..., deterministic=False)`` samples from a numpy
     copy of the actor (see the module docstring). Deterministic predictions, gSDE (held noise,
-    ``algo.exploration_hold_steps`` > 1) and ``numpy_exploration = False`` go to SBX unchanged."""
+    ``algo.exploration_hold_steps`` > 1) and ``numpy_exploration = False`` go to SBX unchanged.
+
+    With ``greedy_episode_share`` > 0 each training episode is drawn, when its first action is
+    asked for, to be greedy with that probability; a greedy episode's actions are the
+    deterministic ones (from the numpy copy too, where it samples)."""
 
     numpy_exploration: bool = True
     """Sample exploration actions in numpy; set per run from ``algo.numpy_exploration``."""
+    greedy_episode_share: float = 0.0
+    """Probability that a training episode acts greedily; set per run (and on resume) from
+    ``algo.greedy_episode_share``."""
     # Provided by the SB3 algorithm class this is mixed into.
     policy: Any
     use_sde: bool
     seed: int | None
-    _NUMPY_CACHE = ("_numpy_actor", "_numpy_actor_source", "_numpy_rng")
+    _episode_num: int
+    _UNSAVED = ("_numpy_actor", "_numpy_actor_source", "_numpy_rng", "_greedy_rng", "_greedy_episode")
 
     def predict(
         self,
@@ -84,10 +101,25 @@ class NumpyExploration:
         episode_start: np.ndarray | None = None,
         deterministic: bool = False,
     ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
-        """SB3's ``predict``; stochastic actions of a dict observation come from numpy."""
+        """SB3's ``predict``; stochastic actions of a dict observation come from numpy, and in a
+        greedy training episode the deterministic ones are returned instead."""
+        greedy = not deterministic and self.greedy_episode_share > 0 and self._acting_greedily()
         if deterministic or not self.numpy_exploration or self.use_sde or not isinstance(observation, dict):
-            return super().predict(observation, state, episode_start, deterministic)
-        return self._current_numpy_actor().sample(observation, self._numpy_generator()), state
+            return super().predict(observation, state, episode_start, deterministic or greedy)
+        actor = self._current_numpy_actor()
+        if greedy:
+            return actor.policy.action(observation), state
+        return actor.sample(observation, self._numpy_generator()), state
+
+    def _acting_greedily(self) -> bool:
+        # SB3 counts finished episodes in _episode_num, so a new count is a new episode: its draw
+        # is made once, from a generator of its own, leaving the exploration noise's stream alone.
+        episode = self._episode_num
+        if getattr(self, "_greedy_episode", None) is None or self._greedy_episode[0] != episode:
+            if getattr(self, "_greedy_rng", None) is None:
+                self._greedy_rng = _greedy_generator(self.seed)
+            self._greedy_episode = (episode, bool(self._greedy_rng.random() < self.greedy_episode_share))
+        return self._greedy_episode[1]
 
     def _current_numpy_actor(self) -> GaussianNumpyActor:
         # SBX replaces the actor's TrainState at every update, so identity tells a stale copy.
@@ -106,7 +138,14 @@ class NumpyExploration:
         """SB3's seeding, and the numpy sampler's generator reseeded with it."""
         super().set_random_seed(seed)
         self._numpy_rng = np.random.default_rng(seed)
+        self._greedy_rng = _greedy_generator(seed)
+        self._greedy_episode = None
 
     def _excluded_save_params(self) -> list[str]:
-        # The copy is rebuilt from the actor on demand; saving it would duplicate the actor.
-        return [*super()._excluded_save_params(), *self._NUMPY_CACHE]
+        # The copy is rebuilt from the actor on demand (saving it would duplicate the actor), and
+        # the generators are reseeded when a run resumes.
+        return [*super()._excluded_save_params(), *self._UNSAVED]
+
+
+def _greedy_generator(seed: int | None) -> np.random.Generator:
+    return np.random.default_rng(None if seed is None else (seed, GREEDY_STREAM))

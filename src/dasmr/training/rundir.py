@@ -59,10 +59,15 @@ def load_run_config(run_dir: Path) -> RunConfig:
     return read_json(path, RunConfig)
 
 
-RESUME_SETTINGS = ("algo.learning_rate_final", "algo.learning_rate_anneal_start_fraction")
+RESUME_SETTINGS = (
+    "algo.learning_rate_final",
+    "algo.learning_rate_anneal_start_fraction",
+    "algo.greedy_episode_share",
+)
 """The config fields a resumed run may change (``dasmr train --resume RUN --set ...``): the
-learning-rate schedule. Anything else would make the checkpoint's buffer, networks or counters
-those of another run."""
+learning-rate schedule and the share of greedy episodes, which act on the steps still to come
+only. Anything else would make the checkpoint's buffer, networks or counters those of another
+run."""
 
 
 def resume_config(
@@ -81,7 +86,8 @@ def resume_config(
         if name not in RESUME_SETTINGS:
             raise ValueError(
                 f"--set {item!r}: a resumed run can change only {', '.join(RESUME_SETTINGS)} "
-                "(the learning-rate schedule); start a new run to change anything else"
+                "(the learning-rate schedule, the share of greedy episodes); start a new run to change "
+                "anything else"
             )
     new = config
     if total_timesteps is not None:

@@ -161,6 +161,8 @@ def train(
         log.restore(checkpoint.meta["log"], checkpoint.step)
         # A new goal sequence: replaying the first episodes' goals would bias the buffer.
         model.set_random_seed(config.algo.seed + checkpoint.step)
+    # From the config, not the checkpoint: a resumed run may have changed it.
+    model.greedy_episode_share = config.algo.greedy_episode_share
 
     # 4. Callbacks: episode log, checkpoints, validation (of the actor and, if asked, its moving
     # average, restored with the checkpoint), progress bar, clean stop on Ctrl-C.
@@ -181,7 +183,6 @@ def train(
         config.validation,
         lambda: log.wall_time_offset_s + episodes.elapsed_s(),
         average,
-        config.algo.total_timesteps,
     )
     if checkpoint is not None:
         validator.log.restore(checkpoint.step)
