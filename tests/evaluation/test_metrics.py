@@ -10,6 +10,7 @@ from dasmr.evaluation.metrics import (
     direction_reversals,
     final_goal_side,
     near_miss,
+    no_progress,
     path_length,
     spl,
     stalled,
@@ -144,6 +145,18 @@ def test_near_miss_is_a_clean_failure_ending_close_to_the_goal():
     assert not near_miss(episode([0.0, 0.2], [0, 0]))  # ends 0.8 m away
     assert not near_miss(episode([0.0, 0.3, 0.6], [0, 0, 0], collision_at=1))
     assert not near_miss(episode([0.0, 0.3, 0.6], [0, 0, 0], oob_at=2))
+
+
+def test_no_progress_is_a_clean_failure_never_closer_to_the_goal_than_its_start():
+    rocking = episode([0.0, 0.05, 0.0, 0.05, 0.0], [0] * 5)  # 1 m from the goal, never 0.1 m closer
+    assert no_progress(rocking) and not no_progress(rocking, margin_m=0.04)
+    away = episode([0.0, -0.5, -1.0], [0, 0, 0])
+    assert no_progress(away)
+    assert not no_progress(episode([0.0, 0.3, 0.2], [0, 0, 0]))  # came 0.3 m closer, then failed
+    assert not no_progress(STRAIGHT)  # a success
+    assert not no_progress(episode([0.0, 0.05, 0.0], [0, 0, 0], collision_at=1))
+    assert not no_progress(episode([0.0, -0.5, -1.0], [0, 0, 0], oob_at=2))
+    assert summarize([rocking, away, STRAIGHT, episode([0.0, 0.3], [0, 0])])["no_progress_rate"] == 50.0
 
 
 @pytest.mark.parametrize(

@@ -40,6 +40,16 @@ def averaged(decay: float = 0.9, steps: int = 400, **overrides: str):
     return apply_overrides(smoke(), sets + [f"{k}={v}" for k, v in overrides.items()])
 
 
+def windows(rows) -> list[tuple[int, str]]:
+    """Each validation row as (its 150-step window, its actor)."""
+    return [(r.steps // 150, r.actor) for r in rows]
+
+
+def both_actors(window: int, times: int = 1) -> list[tuple[int, str]]:
+    """The rows of ``times`` validations in ``window`` that rolled out both actors."""
+    return [(window, actor) for _ in range(times) for actor in (CURRENT, AVERAGE)]
+
+
 @pytest.fixture(scope="module")
 def averaged_run(tmp_path_factory):
     run_dir = tmp_path_factory.mktemp("avg") / "run"
@@ -116,13 +126,7 @@ def test_the_average_is_validated_from_its_start_step_with_its_whole_history(ave
     run_dir = tmp_path / "late"
     train(averaged(**{"validation.average_start_fraction": "0.75"}), run_dir, progress=False)
     rows = read_validation_rows(run_dir / VALIDATION_CSV)
-    assert [(r.steps // 150, r.actor) for r in rows] == [
-        (1, CURRENT),
-        (2, CURRENT),
-        (2, AVERAGE),
-        (2, CURRENT),
-        (2, AVERAGE),
-    ]
+    assert windows(rows) == [(1, CURRENT), *both_actors(2, times=2)]
     everywhere = read_validation_rows(averaged_run / VALIDATION_CSV)
     assert [replace(r, wall_time_s=0.0) for r in rows] == [
         replace(r, wall_time_s=0.0) for r in everywhere if r.steps >= 300 or r.actor == CURRENT
@@ -212,19 +216,5 @@ def test_a_resume_with_a_new_total_moves_the_average_start_with_it(tmp_path):
     train(averaged(steps=400, **sets), run_dir, progress=False)
     train(None, run_dir, resume=True, progress=False, total_timesteps=1000)
     rows = read_validation_rows(run_dir / VALIDATION_CSV)
-    assert [(r.steps // 150, r.actor) for r in rows] == [
-        (1, CURRENT),
-        (2, CURRENT),
-        (2, AVERAGE),
-        (2, CURRENT),
-        (2, AVERAGE),
-        (3, CURRENT),
-        (4, CURRENT),
-        (4, AVERAGE),
-        (5, CURRENT),
-        (5, AVERAGE),
-        (6, CURRENT),
-        (6, AVERAGE),
-        (6, CURRENT),
-        (6, AVERAGE),
-    ], [(r.steps, r.actor) for r in rows]
+    expected = [(1, CURRENT), *both_actors(2, times=2), (3, CURRENT), *both_actors(4), *both_actors(5)]
+    assert windows(rows) == [*expected, *both_actors(6, times=2)], [(r.steps, r.actor) for r in rows]

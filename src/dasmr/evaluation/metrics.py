@@ -29,6 +29,11 @@ STOP_TRAVEL_M = 0.05
 NEAR_MISS_M = 0.5
 """A failure without collision or leaving P is a near miss when it ends within this of its goal [m]."""
 
+NO_PROGRESS_M = 0.1
+"""A failure without collision or leaving P made no progress when it never came this much closer
+to its goal than it started [m]: the actor never left the start (session 15: most failures of
+weak seeds, goals to the side)."""
+
 GOAL_SIDES = ("ahead", "beside", "behind")
 """Where the goal lies in the robot's frame: bearing under 45 deg, 45-135 deg, over 135 deg."""
 
@@ -131,6 +136,15 @@ def near_miss(e: EpisodeRecord, within_m: float = NEAR_MISS_M) -> bool:
     return bool(e.distance[-1] <= within_m)
 
 
+def no_progress(e: EpisodeRecord, margin_m: float = NO_PROGRESS_M) -> bool:
+    """Whether a failed episode, with no collision and never outside P, never came ``margin_m``
+    closer to its goal than its start distance: the robot stayed where it started (typically
+    rocking on the spot with a dithering speed action) or drove only away from the goal."""
+    if succeeded(e) or e.collision.any() or e.out_of_bounds.any():
+        return False
+    return bool(e.distance.min() > e.distance[0] - margin_m)
+
+
 def final_goal_side(e: EpisodeRecord) -> str:
     """Where the goal lies in the robot's frame at the episode's end (one of ``GOAL_SIDES``).
 
@@ -174,6 +188,7 @@ def summarize(
         "stall_rate": 100.0 * float(np.mean([stalled(e) for e in episodes])),
         "stop_rate": 100.0 * float(np.mean([stopped_short(e) for e in episodes])),
         "near_miss_rate": 100.0 * len(misses) / n,
+        "no_progress_rate": 100.0 * float(np.mean([no_progress(e) for e in episodes])),
         "near_miss_goal_side": {side: sum(final_goal_side(e) == side for e in misses) for side in GOAL_SIDES},
         "goals": [[float(e.goal[0]), float(e.goal[1])] for e in episodes],
     }
