@@ -119,12 +119,16 @@ def test_greedy_episodes_act_deterministically_at_the_drawn_share(tmp_path, nump
     assert _greedy_flags(model, one, 40) == first
 
 
-def test_saved_model_holds_no_greedy_draws(tmp_path):
-    model = _model(tmp_path, greedy_episode_share=0.5)
+def test_a_saved_model_samples_every_episode_when_loaded(tmp_path):
+    """The greedy share is training's (train() sets it from the config): saved, it would make a
+    loaded model's sampled actions, outside SB3's rollout loop (which counts the episodes, so one
+    draw would hold for all of them), greedy throughout or never."""
+    model = _model(tmp_path)
     model.greedy_episode_share = 0.5
-    model.predict({k: v[0] for k, v in _observations(model, 1).items()}, deterministic=False)
-    assert model._greedy_episode is not None
+    one = {k: v[0] for k, v in _observations(model, 1, seed=3).items()}
+    assert any(_greedy_flags(model, one, 20))
     model.save(tmp_path / "model.zip")
     data, _, _ = load_from_zip_file(tmp_path / "model.zip")
-    assert data["greedy_episode_share"] == 0.5
-    assert not {"_greedy_rng", "_greedy_episode"} & set(data)
+    assert not {"greedy_episode_share", "_greedy_rng", "_greedy_episode"} & set(data)
+    loaded = type(model).load(tmp_path / "model.zip", env=make_env(smoke().env))  # as a resume loads it
+    assert loaded.greedy_episode_share == 0.0 and not any(_greedy_flags(loaded, one, 20))

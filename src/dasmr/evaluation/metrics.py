@@ -31,8 +31,8 @@ NEAR_MISS_M = 0.5
 
 NO_PROGRESS_M = 0.1
 """A failure without collision or leaving P made no progress when it never came this much closer
-to its goal than it started [m]: the actor never left the start (session 15: most failures of
-weak seeds, goals to the side)."""
+to its goal than it started [m]: the robot never left the start (session 15: half of seed 8's
+failures, every one a goal behind the obstacle)."""
 
 GOAL_SIDES = ("ahead", "beside", "behind")
 """Where the goal lies in the robot's frame: bearing under 45 deg, 45-135 deg, over 135 deg."""

@@ -85,14 +85,24 @@ class NumpyExploration:
     numpy_exploration: bool = True
     """Sample exploration actions in numpy; set per run from ``algo.numpy_exploration``."""
     greedy_episode_share: float = 0.0
-    """Probability that a training episode acts greedily; set per run (and on resume) from
-    ``algo.greedy_episode_share``."""
+    """Probability that a training episode acts greedily; set by ``train()`` from
+    ``algo.greedy_episode_share`` and never saved, so a model loaded outside training, where SB3
+    counts no episodes, samples every action."""
     # Provided by the SB3 algorithm class this is mixed into.
     policy: Any
     use_sde: bool
     seed: int | None
     _episode_num: int
-    _UNSAVED = ("_numpy_actor", "_numpy_actor_source", "_numpy_rng", "_greedy_rng", "_greedy_episode")
+    _greedy_episode: tuple[int, bool] | None
+    """The episode number the last greedy draw was made for, and its outcome."""
+    _UNSAVED = (
+        "_numpy_actor",
+        "_numpy_actor_source",
+        "_numpy_rng",
+        "greedy_episode_share",
+        "_greedy_rng",
+        "_greedy_episode",
+    )
 
     def predict(
         self,
@@ -142,8 +152,8 @@ class NumpyExploration:
         self._greedy_episode = None
 
     def _excluded_save_params(self) -> list[str]:
-        # The copy is rebuilt from the actor on demand (saving it would duplicate the actor), and
-        # the generators are reseeded when a run resumes.
+        # The copy is rebuilt from the actor on demand (saving it would duplicate the actor), the
+        # generators are reseeded when a run resumes, and the greedy share is training's alone.
         return [*super()._excluded_save_params(), *self._UNSAVED]
 
 
