@@ -14,7 +14,10 @@ from dasmr.planning.tracker import PathTracker, split_at_cusps
 from dasmr.robot.footprint import rectangle_circle_distance
 
 C = EnvConfig()
-FAST = PlannerConfig(time_budget_s=0.5)
+# A generous wall-clock budget: BIT* returned after about 1.3 s (0.9 s of CPU) for these goals on
+# a loaded 2-core machine, where 0.5 s found no path when the CI shared it with a training run
+# (session 15).
+FAST = PlannerConfig(time_budget_s=5.0)
 
 
 def reeds_shepp_distance(start, goal_pose) -> float:
