@@ -116,15 +116,19 @@ def test_bad_overrides_name_the_field(override, message):
         apply_overrides(preset("paper"), [override])
 
 
-SHARES = ["algo.learning_rate_anneal_start_fraction", "validation.average_start_fraction"]
+SHARES = [
+    "algo.learning_rate_anneal_start_fraction",
+    "validation.average_start_fraction",
+    "algo.greedy_episode_share",
+]
 
 
 @pytest.mark.parametrize("field", SHARES)
 @pytest.mark.parametrize("value", [True, "0.5", float("nan"), 1.0, -0.25])
-def test_a_share_of_the_run_built_in_python_is_checked_alike(field, value):
-    """Both shares of the run go through one check, which a config built in Python (no override
-    parsing; a RunConfig checks itself when built) meets too: booleans, text, NaN and values
-    outside [0, 1) are refused."""
+def test_a_share_built_in_python_is_checked_alike(field, value):
+    """The shares (of the run, of its episodes) go through one check, which a config built in
+    Python (no override parsing; a RunConfig checks itself when built) meets too: booleans,
+    text, NaN and values outside [0, 1) are refused."""
     section, name = field.split(".")
     config = apply_overrides(preset("fast"), [])
     with pytest.raises(ValueError, match=re.escape(f"{field} must lie in [0, 1)")):

@@ -93,6 +93,8 @@ class NumpyExploration:
     use_sde: bool
     seed: int | None
     _episode_num: int
+    _greedy_rng: np.random.Generator
+    """Draws the greedy episodes; (re)made by :meth:`set_random_seed`."""
     _greedy_episode: tuple[int, bool] | None
     """The episode number the last greedy draw was made for, and its outcome."""
     _UNSAVED = (
@@ -124,10 +126,9 @@ class NumpyExploration:
     def _acting_greedily(self) -> bool:
         # SB3 counts finished episodes in _episode_num, so a new count is a new episode: its draw
         # is made once, from a generator of its own, leaving the exploration noise's stream alone.
+        # (SBX's model setup, on construction and on load, calls set_random_seed, which makes it.)
         episode = self._episode_num
-        if getattr(self, "_greedy_episode", None) is None or self._greedy_episode[0] != episode:
-            if getattr(self, "_greedy_rng", None) is None:
-                self._greedy_rng = _greedy_generator(self.seed)
+        if self._greedy_episode is None or self._greedy_episode[0] != episode:
             self._greedy_episode = (episode, bool(self._greedy_rng.random() < self.greedy_episode_share))
         return self._greedy_episode[1]
 
