@@ -93,6 +93,8 @@ class NumpyExploration:
     use_sde: bool
     seed: int | None
     _episode_num: int
+    _numpy_rng: np.random.Generator
+    """Draws the numpy sampler's exploration noise; (re)made by :meth:`set_random_seed`."""
     _greedy_rng: np.random.Generator
     """Draws the greedy episodes; (re)made by :meth:`set_random_seed`."""
     _greedy_episode: tuple[int, bool] | None
@@ -121,12 +123,11 @@ class NumpyExploration:
         actor = self._current_numpy_actor()
         if greedy:
             return actor.policy.action(observation), state
-        return actor.sample(observation, self._numpy_generator()), state
+        return actor.sample(observation, self._numpy_rng), state
 
     def _acting_greedily(self) -> bool:
         # SB3 counts finished episodes in _episode_num, so a new count is a new episode: its draw
         # is made once, from a generator of its own, leaving the exploration noise's stream alone.
-        # (SBX's model setup, on construction and on load, calls set_random_seed, which makes it.)
         episode = self._episode_num
         if self._greedy_episode is None or self._greedy_episode[0] != episode:
             self._greedy_episode = (episode, bool(self._greedy_rng.random() < self.greedy_episode_share))
@@ -140,13 +141,11 @@ class NumpyExploration:
             self._numpy_actor_source = source
         return self._numpy_actor
 
-    def _numpy_generator(self) -> np.random.Generator:
-        if getattr(self, "_numpy_rng", None) is None:
-            self._numpy_rng = np.random.default_rng(self.seed)
-        return self._numpy_rng
-
     def set_random_seed(self, seed: int | None = None) -> None:
-        """SB3's seeding, and the numpy sampler's generator reseeded with it."""
+        """SB3's seeding, and the numpy sampler's and the greedy draw's generators reseeded with it.
+
+        SBX's model setup calls this on construction and on load, so both generators exist
+        before the first action."""
         super().set_random_seed(seed)
         self._numpy_rng = np.random.default_rng(seed)
         self._greedy_rng = _greedy_generator(seed)
