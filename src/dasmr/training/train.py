@@ -110,8 +110,8 @@ def train(
     continues from the newest complete checkpoint, with step counter, replay buffer and the
     progress CSV continuing where the checkpoint left them. With ``total_timesteps`` a resumed
     run (finished or not) trains on to that many steps; ``overrides`` (``section.field=value``)
-    may change its learning-rate schedule (:data:`~dasmr.training.rundir.RESUME_SETTINGS`);
-    config.json records both.
+    may change its learning-rate schedule and its share of greedy episodes
+    (:data:`~dasmr.training.rundir.RESUME_SETTINGS`); config.json records both.
     """
     # 1. The run directory and the resolved config.
     run_dir = Path(run_dir)
