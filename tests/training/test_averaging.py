@@ -9,7 +9,11 @@ import numpy as np
 import pytest
 
 from dasmr.deploy.export import export_policy
+from dasmr.deploy.numpy_policy import NumpyPolicy
+from dasmr.evaluation.evaluate import goal_set_metrics
+from dasmr.evaluation.goalsets import unseen_goals
 from dasmr.training.averaging import ActorAverage
+from dasmr.training.callbacks import kept_policy_path
 from dasmr.training.checkpoint import latest_checkpoint
 from dasmr.training.config import apply_overrides
 from dasmr.training.loading import load_model, load_run_model
@@ -53,7 +57,7 @@ def both_actors(window: int, times: int = 1) -> list[tuple[int, str]]:
 @pytest.fixture(scope="module")
 def averaged_run(tmp_path_factory):
     run_dir = tmp_path_factory.mktemp("avg") / "run"
-    train(averaged(), run_dir, progress=False)
+    train(averaged(**{"validation.keep_policies": "true"}), run_dir, progress=False)
     return run_dir
 
 
@@ -218,3 +222,24 @@ def test_a_resume_with_a_new_total_moves_the_average_start_with_it(tmp_path):
     rows = read_validation_rows(run_dir / VALIDATION_CSV)
     expected = [(1, CURRENT), *both_actors(2, times=2), (3, CURRENT), *both_actors(4), *both_actors(5)]
     assert windows(rows) == [*expected, *both_actors(6, times=2)], [(r.steps, r.actor) for r in rows]
+
+
+def test_kept_policies_are_the_validated_actors(averaged_run):
+    """validation.keep_policies writes one export per validation row, and each one rolls out to
+    its row's numbers again; the best row's export acts as best_model.zip does."""
+    config = averaged()
+    rows = read_validation_rows(averaged_run / VALIDATION_CSV)
+    kept = sorted(kept_policy_path(averaged_run, 0, CURRENT).parent.glob("*.npz"))
+    assert [p.name for p in kept] == sorted(
+        kept_policy_path(averaged_run, r.steps, r.actor).name for r in rows
+    )
+    goals = unseen_goals(config.env, config.validation.episodes, config.validation.goal_seed)
+    for r in rows:
+        policy = NumpyPolicy.load(kept_policy_path(averaged_run, r.steps, r.actor))
+        metrics = goal_set_metrics(policy, config.env, goals)
+        assert (metrics["success_rate"], round(float(metrics["ae_mean"]), 4)) == (r.success_rate, r.ae_mean)
+    best = json.loads((averaged_run / BEST_META).read_text())
+    from_best = export_policy(load_model(averaged_run / BEST_MODEL, "crossq"), {})
+    from_kept = NumpyPolicy.load(kept_policy_path(averaged_run, best["steps"], best["actor"]))
+    obs = observations(20, seed=3)
+    assert all(np.array_equal(from_best.predict(o)[0], from_kept.predict(o)[0]) for o in obs)

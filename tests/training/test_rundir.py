@@ -73,3 +73,5 @@ def test_a_resumed_run_may_change_its_share_of_greedy_episodes(tmp_path):
     with pytest.raises(ValueError, match=r"greedy_episode_share must lie in \[0, 1\)"):
         resume(config=new, overrides=["algo.greedy_episode_share=1"])
     assert load_run_config(tmp_path) == new
+    kept = resume(config=new, overrides=["validation.keep_policies=true"])
+    assert kept.validation.keep_policies and load_run_config(tmp_path) == kept

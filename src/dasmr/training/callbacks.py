@@ -154,6 +154,8 @@ class Validator(BaseCallback):
 
     CANDIDATE = "validation_candidate.zip"
     AVERAGE_CANDIDATE = "validation_candidate_average.zip"
+    KEPT_POLICIES = "validated_policies"
+    """Where ``config.keep_policies`` writes each validated actor's npz export."""
 
     def __init__(
         self,
@@ -172,6 +174,7 @@ class Validator(BaseCallback):
         when training starts (0, every validation, for a validator used outside training)."""
         self.every = config.every_steps
         self.in_background = config.in_background
+        self.keep_policies = config.keep_policies
         self.goals = unseen_goals(env_config, config.episodes, config.goal_seed)
         self.env_config = env_config
         self.clock = clock
@@ -217,6 +220,11 @@ class Validator(BaseCallback):
             self.average.update(self.model)  # the updates since the last rollout (end of training)
             with self.average.installed(self.model):
                 policies[AVERAGE] = export_policy(self.model, {"source": str(self.run_dir), "actor": AVERAGE})
+        if self.keep_policies:
+            for actor, policy in policies.items():
+                path = kept_policy_path(self.run_dir, step, actor)
+                path.parent.mkdir(exist_ok=True)
+                policy.save(path)
         if not self.in_background:
             for actor, policy in policies.items():
                 metrics = goal_set_metrics(policy, self.env_config, self.goals)
@@ -312,6 +320,12 @@ class Validator(BaseCallback):
         for key in ("success_rate", "ae_mean", "spl", "collision_rate"):
             self.logger.record(f"{prefix}/{key}", getattr(row, key))
         self.logger.dump(row.steps)
+
+
+def kept_policy_path(run_dir: Path, step: int, actor: str) -> Path:
+    """Where ``validation.keep_policies`` keeps the export of ``actor`` validated at ``step``
+    (zero-padded, so that the files sort by step)."""
+    return run_dir / Validator.KEPT_POLICIES / f"{step:07d}-{actor}.npz"
 
 
 def _metrics_of_each(

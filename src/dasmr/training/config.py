@@ -165,6 +165,11 @@ class ValidationConfig:
     folded from the first update, so it has its full horizon by then. Early validations of a
     run score little and their failing episodes run to the step limit, so skipping the average
     there saves its longest rollouts. Ignored when ``average_decay`` is null."""
+    keep_policies: bool = False
+    """Also write every validated actor's policy-only export (the ``dasmr export`` npz, about
+    0.3 MB) to ``validated_policies/<step>-<actor>.npz`` when its validation starts, so that the
+    selection can be studied afterwards on more goals (``benchmarks/selection.py``) or another
+    actor evaluated by hand (``dasmr evaluate --policy FILE``). Training is unchanged by it."""
 
 
 @dataclass(frozen=True)

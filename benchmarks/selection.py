@@ -1,0 +1,163 @@
+"""Would more validation goals keep a better actor? A run's selection, studied afterwards.
+
+    python benchmarks/selection.py RUN [--validation-goals 200] [--episodes 100]
+        [--from-step 250000] [--workers 2]
+
+RUN must have been trained with ``--set validation.keep_policies=true``, so that every validated
+actor's export lies in ``RUN/validated_policies/``. Each actor validated from ``--from-step`` on
+is rolled out to the first ``--validation-goals`` goals of the run's validation sequence (its first
+``validation.episodes`` goals are the ones training validated on: their success rate is checked
+against ``validation.csv``) and to the seen and unseen test goals that ``dasmr evaluate`` draws
+(``--episodes`` each). Prints one row per actor, then the actor each rule keeps and how it tests:
+the highest success on the first k validation goals (ties: the lower final error, then the earlier
+row, as training's Validator keeps), the final actor, and the best on the test goals themselves
+(a ceiling no rule can reach without looking at them).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+
+from dasmr.deploy.numpy_policy import NumpyPolicy
+from dasmr.envs.config import EnvConfig
+from dasmr.evaluation.evaluate import rollout_goal_set
+from dasmr.evaluation.goalsets import seen_goals, unseen_goals
+from dasmr.evaluation.metrics import summarize
+from dasmr.training.callbacks import kept_policy_path
+from dasmr.training.rundir import load_run_config
+from dasmr.training.validation_log import CURRENT, VALIDATION_CSV, read_validation_rows
+
+
+@dataclass(frozen=True)
+class Scores:
+    """One actor's success rates [%] and final errors [m] on the goal sets of the study."""
+
+    step: int
+    actor: str
+    validation_sr: dict[int, float]
+    """Success on the first k validation goals, by k."""
+    validation_ae_m: dict[int, float]
+    seen_sr: float
+    unseen_sr: float
+    seen_spl: float
+    unseen_spl: float
+    collisions: float
+    """Collision rate over the seen and unseen episodes [%]."""
+
+    @property
+    def test_sr(self) -> float:
+        return (self.seen_sr + self.unseen_sr) / 2
+
+
+def score(
+    path: Path, step: int, actor: str, env: EnvConfig, goal_sets: dict[str, list], sizes: list[int]
+) -> Scores:
+    """Roll the exported actor at ``path`` out to every goal set (in a worker process)."""
+    policy = NumpyPolicy.load(path)
+    episodes = {name: rollout_goal_set(policy, env, goals) for name, goals in goal_sets.items()}
+    val = {k: summarize(episodes["validation"][:k]) for k in sizes}
+    seen, unseen = summarize(episodes["seen"]), summarize(episodes["unseen"])
+    return Scores(
+        step=step,
+        actor=actor,
+        validation_sr={k: float(m["success_rate"]) for k, m in val.items()},
+        validation_ae_m={k: float(m["ae_mean"]) for k, m in val.items()},
+        seen_sr=float(seen["success_rate"]),
+        unseen_sr=float(unseen["success_rate"]),
+        seen_spl=float(seen["spl"]),
+        unseen_spl=float(unseen["spl"]),
+        collisions=(float(seen["collision_rate"]) + float(unseen["collision_rate"])) / 2,
+    )
+
+
+def kept_by(scores: list[Scores], k: int) -> Scores:
+    """The actor a k-goal validation keeps: higher success, then lower final error, then the
+    earlier row (the Validator's rule: a later row must beat the best so far)."""
+    best = scores[0]
+    for s in scores[1:]:
+        if (s.validation_sr[k], -s.validation_ae_m[k]) > (best.validation_sr[k], -best.validation_ae_m[k]):
+            best = s
+    return best
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("run", type=Path)
+    parser.add_argument("--validation-goals", type=int, default=200)
+    parser.add_argument("--episodes", type=int, default=100, help="seen and unseen test goals each")
+    parser.add_argument("--from-step", type=int, default=250_000)
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args()
+
+    config = load_run_config(args.run)
+    trained_on = config.validation.episodes
+    if args.validation_goals < trained_on:
+        sys.exit(f"--validation-goals must be at least the run's validation.episodes ({trained_on})")
+    sizes = sorted(
+        {trained_on, args.validation_goals}
+        | {k for k in (100, 200) if trained_on < k < args.validation_goals}
+    )
+    rows = [r for r in read_validation_rows(args.run / VALIDATION_CSV) if r.steps >= args.from_step]
+    missing = [r for r in rows if not kept_policy_path(args.run, r.steps, r.actor).is_file()]
+    if not rows or missing:
+        sys.exit(
+            f"{args.run}: {len(rows)} validation rows from step {args.from_step}, "
+            f"{len(missing)} without a kept policy: train with --set validation.keep_policies=true"
+        )
+    env = config.env
+    goal_sets = {
+        "validation": unseen_goals(env, args.validation_goals, config.validation.goal_seed),
+        "seen": seen_goals(env, config.algo.seed, args.episodes),
+        "unseen": unseen_goals(env, args.episodes),
+    }
+    print(
+        f"{args.run}: {len(rows)} validated actors from step {args.from_step}; validation goals "
+        f"{args.validation_goals} (training used the first {trained_on}), test goals {args.episodes} each",
+        flush=True,
+    )
+    with ProcessPoolExecutor(args.workers) as pool:
+        futures = [
+            pool.submit(
+                score, kept_policy_path(args.run, r.steps, r.actor), r.steps, r.actor, env, goal_sets, sizes
+            )
+            for r in rows
+        ]
+        for done, future in enumerate(as_completed(futures), start=1):
+            s = future.result()
+            print(f"  {done}/{len(futures)}: {s.step} {s.actor}", flush=True)
+        scores = [f.result() for f in futures]
+
+    header = " | ".join(f"val {k}" for k in sizes)
+    print(f"\n| step | actor | {header} | seen | unseen | SPL seen / unseen | collisions |")
+    print("|---|---|" + "---|" * len(sizes) + "---|---|---|---|")
+    for row, s in zip(rows, scores, strict=True):
+        if s.validation_sr[trained_on] != row.success_rate:
+            sys.exit(
+                f"step {row.steps} {row.actor}: {s.validation_sr[trained_on]} % on the training's "
+                f"validation goals against {row.success_rate} % in validation.csv: not the same actor"
+            )
+        vals = " | ".join(f"{s.validation_sr[k]:.1f}" for k in sizes)
+        print(
+            f"| {s.step} | {s.actor} | {vals} | {s.seen_sr:.0f} | {s.unseen_sr:.0f} | "
+            f"{s.seen_spl:.2f} / {s.unseen_spl:.2f} | {s.collisions:.1f} |"
+        )
+
+    print("\n| rule | kept actor | seen | unseen | mean |")
+    print("|---|---|---|---|---|")
+    rules = {f"best of {k} validation goals": kept_by(scores, k) for k in sizes}
+    rules["final actor (the current one at the last row)"] = next(
+        s for s in reversed(scores) if s.actor == CURRENT
+    )
+    rules["best on the test goals (ceiling)"] = max(scores, key=lambda s: s.test_sr)
+    for rule, s in rules.items():
+        print(f"| {rule} | {s.step} {s.actor} | {s.seen_sr:.0f} | {s.unseen_sr:.0f} | {s.test_sr:.1f} |")
+
+
+if __name__ == "__main__":
+    main()
