@@ -167,9 +167,10 @@ class ValidationConfig:
     there saves its longest rollouts. Ignored when ``average_decay`` is null."""
     keep_policies: bool = False
     """Also write every validated actor's policy-only export (the ``dasmr export`` npz, about
-    0.3 MB) to ``validated_policies/<step>-<actor>.npz`` when its validation starts, so that the
-    selection can be studied afterwards on more goals (``benchmarks/selection.py``) or another
-    actor evaluated by hand (``dasmr evaluate --policy FILE``). Training is unchanged by it."""
+    0.27 MB for ``fast``'s actor) to ``validated_policies/<step>-<actor>.npz`` when its
+    validation starts, so that the selection can be studied afterwards on more goals
+    (``benchmarks/selection.py``) or another actor evaluated by hand (``dasmr evaluate --policy
+    FILE``). Training is unchanged by it."""
 
 
 @dataclass(frozen=True)
