@@ -41,6 +41,7 @@ class Scores:
     validation_sr: dict[int, float]
     """Success on the first k validation goals, by k."""
     validation_ae_m: dict[int, float]
+    """Mean final distance on the first k validation goals, by k (the tie-break)."""
     seen_sr: float
     unseen_sr: float
     seen_spl: float
@@ -50,6 +51,7 @@ class Scores:
 
     @property
     def test_sr(self) -> float:
+        """Mean of the seen and unseen success rates [%]."""
         return (self.seen_sr + self.unseen_sr) / 2
 
 
