@@ -29,7 +29,7 @@ from dasmr.evaluation.goalsets import seen_goals, unseen_goals
 from dasmr.evaluation.metrics import summarize
 from dasmr.training.callbacks import kept_policy_path
 from dasmr.training.rundir import load_run_config
-from dasmr.training.validation_log import CURRENT, VALIDATION_CSV, read_validation_rows
+from dasmr.training.validation_log import CURRENT, VALIDATION_CSV, ValidationRow, read_validation_rows
 
 
 @dataclass(frozen=True)
@@ -38,10 +38,8 @@ class Scores:
 
     step: int
     actor: str
-    validation_sr: dict[int, float]
-    """Success on the first k validation goals, by k."""
-    validation_ae_m: dict[int, float]
-    """Mean final distance on the first k validation goals, by k (the tie-break)."""
+    validation: dict[int, ValidationRow]
+    """The row a validation on the first k goals would have written, by k."""
     seen_sr: float
     unseen_sr: float
     seen_spl: float
@@ -61,13 +59,14 @@ def score(
     """Roll the exported actor at ``path`` out to every goal set (in a worker process)."""
     policy = NumpyPolicy.load(path)
     episodes = {name: rollout_goal_set(policy, env, goals) for name, goals in goal_sets.items()}
-    val = {k: summarize(episodes["validation"][:k]) for k in sizes}
     seen, unseen = summarize(episodes["seen"]), summarize(episodes["unseen"])
     return Scores(
         step=step,
         actor=actor,
-        validation_sr={k: float(m["success_rate"]) for k, m in val.items()},
-        validation_ae_m={k: float(m["ae_mean"]) for k, m in val.items()},
+        validation={
+            k: ValidationRow.from_metrics(summarize(episodes["validation"][:k]), step, 0.0, actor)
+            for k in sizes
+        },
         seen_sr=float(seen["success_rate"]),
         unseen_sr=float(unseen["success_rate"]),
         seen_spl=float(seen["spl"]),
@@ -77,11 +76,11 @@ def score(
 
 
 def kept_by(scores: list[Scores], k: int) -> Scores:
-    """The actor a k-goal validation keeps: higher success, then lower final error, then the
-    earlier row (the Validator's rule: a later row must beat the best so far)."""
+    """The actor a k-goal validation keeps, by the Validator's rule: a later row must beat the
+    best so far (:meth:`ValidationRow.beats`)."""
     best = scores[0]
     for s in scores[1:]:
-        if (s.validation_sr[k], -s.validation_ae_m[k]) > (best.validation_sr[k], -best.validation_ae_m[k]):
+        if s.validation[k].beats(best.validation[k]):
             best = s
     return best
 
@@ -139,12 +138,12 @@ def main() -> None:
     print(f"\n| step | actor | {header} | seen | unseen | SPL seen / unseen | collisions |")
     print("|---|---|" + "---|" * len(sizes) + "---|---|---|---|")
     for row, s in zip(rows, scores, strict=True):
-        if s.validation_sr[trained_on] != row.success_rate:
+        if s.validation[trained_on].success_rate != row.success_rate:
             sys.exit(
-                f"step {row.steps} {row.actor}: {s.validation_sr[trained_on]} % on the training's "
+                f"step {row.steps} {row.actor}: {s.validation[trained_on].success_rate} % on the training's "
                 f"validation goals against {row.success_rate} % in validation.csv: not the same actor"
             )
-        vals = " | ".join(f"{s.validation_sr[k]:.1f}" for k in sizes)
+        vals = " | ".join(f"{s.validation[k].success_rate:.1f}" for k in sizes)
         print(
             f"| {s.step} | {s.actor} | {vals} | {s.seen_sr:.0f} | {s.unseen_sr:.0f} | "
             f"{s.seen_spl:.2f} / {s.unseen_spl:.2f} | {s.collisions:.1f} |"

@@ -13,7 +13,7 @@ from dasmr.deploy.numpy_policy import NumpyPolicy
 from dasmr.evaluation.evaluate import goal_set_metrics
 from dasmr.evaluation.goalsets import unseen_goals
 from dasmr.training.averaging import ActorAverage
-from dasmr.training.callbacks import kept_policy_path
+from dasmr.training.callbacks import Validator, kept_policy_path
 from dasmr.training.checkpoint import latest_checkpoint
 from dasmr.training.config import apply_overrides
 from dasmr.training.loading import load_model, load_run_model
@@ -229,7 +229,7 @@ def test_kept_policies_are_the_validated_actors(averaged_run):
     its row's numbers again; the best row's export acts as best_model.zip does."""
     config = averaged()
     rows = read_validation_rows(averaged_run / VALIDATION_CSV)
-    kept = sorted(kept_policy_path(averaged_run, 0, CURRENT).parent.glob("*.npz"))
+    kept = sorted((averaged_run / Validator.KEPT_POLICIES).glob("*.npz"))
     assert [p.name for p in kept] == sorted(
         kept_policy_path(averaged_run, r.steps, r.actor).name for r in rows
     )

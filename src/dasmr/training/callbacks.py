@@ -298,16 +298,7 @@ class Validator(BaseCallback):
     ) -> None:
         """Log one validation's row; keep its model (``snapshot``, or the model now with that
         actor) if best."""
-        row = ValidationRow(
-            steps=step,
-            wall_time_s=wall_time_s,
-            success_rate=float(metrics["success_rate"]),
-            ae_mean=round(float(metrics["ae_mean"]), 4),
-            spl=round(float(metrics["spl"]), 4),
-            collision_rate=float(metrics["collision_rate"]),
-            stall_rate=float(metrics["stall_rate"]),
-            actor=actor,
-        )
+        row = ValidationRow.from_metrics(metrics, step, wall_time_s, actor)
         if self.log.add(row):
             if snapshot is None:
                 snapshot = self.run_dir / "best_model.tmp.zip"

@@ -40,6 +40,22 @@ class ValidationRow:
     actor: str = CURRENT
     """Which actor was validated: :data:`CURRENT` or :data:`AVERAGE`."""
 
+    @classmethod
+    def from_metrics(
+        cls, metrics: dict[str, object], step: int, wall_time_s: float, actor: str = CURRENT
+    ) -> ValidationRow:
+        """The row of one goal set's metrics (``summarize``'s dict), rounded as the CSV keeps it."""
+        return cls(
+            steps=step,
+            wall_time_s=wall_time_s,
+            success_rate=float(metrics["success_rate"]),
+            ae_mean=round(float(metrics["ae_mean"]), 4),
+            spl=round(float(metrics["spl"]), 4),
+            collision_rate=float(metrics["collision_rate"]),
+            stall_rate=float(metrics["stall_rate"]),
+            actor=actor,
+        )
+
     def beats(self, other: ValidationRow | None) -> bool:
         """Higher success rate, or the same with a smaller mean final distance."""
         if other is None:
