@@ -22,7 +22,8 @@ import tempfile
 import time
 from pathlib import Path
 
-# Name -> XLA_FLAGS value. Every flag here is listed by this jaxlib's `XLA_FLAGS=--helpfull`.
+# Name -> XLA_FLAGS value. Every flag here is named in this jaxlib's flag table (`strings
+# jaxlib/libjax_common.so | grep '^xla_cpu_'`; jaxlib 0.10.2 no longer accepts `--helpfull`).
 FLAG_SETS: dict[str, str] = {
     "default": "",
     "single-thread": "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1",
@@ -30,6 +31,8 @@ FLAG_SETS: dict[str, str] = {
     "xnn-graph": "--xla_cpu_experimental_xnn_graph_fusion_mode=XNN_GRAPH_FUSION_MODE_GREEDY",
     "onednn": "--xla_cpu_use_onednn=true",
     "vector-512": "--xla_cpu_prefer_vector_width=512",
+    "xnnpack": "--xla_cpu_use_xnnpack=true",
+    "ynn-fusions": "--xla_cpu_experimental_ynn_fusion_type=dot,eltwise,reduce",
 }
 
 
