@@ -11,7 +11,8 @@ against ``validation.csv``) and to the seen and unseen test goals that ``dasmr e
 (``--episodes`` each). Prints one row per actor, then the actor each rule keeps and how it tests:
 the highest success on the first k validation goals (ties: the lower final error, then the earlier
 row, as training's Validator keeps), the final actor, and the best on the test goals themselves
-(a ceiling no rule can reach without looking at them).
+(a ceiling no rule can reach without looking at them); last, how closely each k-goal validation
+rate tracks the test rate (the mean of seen and unseen) over the actors.
 """
 
 from __future__ import annotations
@@ -21,6 +22,8 @@ import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
+
+import numpy as np
 
 from dasmr.deploy.numpy_policy import NumpyPolicy
 from dasmr.envs.config import EnvConfig
@@ -83,6 +86,15 @@ def kept_by(scores: list[Scores], k: int) -> Scores:
         if s.validation[k].beats(best.validation[k]):
             best = s
     return best
+
+
+def tracking(scores: list[Scores], k: int) -> tuple[float, float, float]:
+    """How the k-goal validation rate tracks the test rate (the mean of seen and unseen) over the
+    actors: median and largest absolute difference [points], and Pearson's correlation."""
+    validation = np.array([s.validation[k].success_rate for s in scores])
+    test = np.array([s.test_sr for s in scores])
+    gap = np.abs(validation - test)
+    return float(np.median(gap)), float(gap.max()), float(np.corrcoef(validation, test)[0, 1])
 
 
 def main() -> None:
@@ -158,6 +170,12 @@ def main() -> None:
     rules["best on the test goals (ceiling)"] = max(scores, key=lambda s: s.test_sr)
     for rule, s in rules.items():
         print(f"| {rule} | {s.step} {s.actor} | {s.seen_sr:.0f} | {s.unseen_sr:.0f} | {s.test_sr:.1f} |")
+
+    print("\n| validation goals | median / largest difference from the test rate | correlation |")
+    print("|---|---|---|")
+    for k in sizes:
+        median, largest, correlation = tracking(scores, k)
+        print(f"| {k} | {median:.2f} / {largest:.1f} points | {correlation:.2f} |")
 
 
 if __name__ == "__main__":
