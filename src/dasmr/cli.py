@@ -220,7 +220,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="override a config field, e.g. --set algo.total_timesteps=50000 "
         "--set networks.critic_units=[512,512] (repeatable); with --resume only the learning-rate "
         "schedule (algo.learning_rate_final, algo.learning_rate_anneal_start_fraction), "
-        "algo.greedy_episode_share and validation.keep_policies",
+        "algo.greedy_episode_share, algo.greedy_episode_start_fraction and validation.keep_policies",
     )
     t.add_argument("--run-dir", help="where the run goes (default: runs/<preset>-s<seed>)")
     t.add_argument("--resume", metavar="RUN_DIR", help="continue a run from its newest checkpoint")

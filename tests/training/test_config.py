@@ -120,6 +120,7 @@ SHARES = [
     "algo.learning_rate_anneal_start_fraction",
     "validation.average_start_fraction",
     "algo.greedy_episode_share",
+    "algo.greedy_episode_start_fraction",
 ]
 
 

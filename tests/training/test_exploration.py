@@ -119,6 +119,23 @@ def test_greedy_episodes_act_deterministically_at_the_drawn_share(tmp_path, nump
     assert _greedy_flags(model, one, 40) == first
 
 
+def test_greedy_episodes_begin_at_the_start_step(tmp_path):
+    """Episodes begun before greedy_episode_start_step sample throughout, spending no draw, so
+    the first episodes from the start step on are drawn as a run's first episodes would be."""
+    model = _model(tmp_path)
+    one = {k: v[0] for k, v in _observations(model, 1, seed=4).items()}
+    model.greedy_episode_share = 0.5
+    model.set_random_seed(3)
+    from_the_start = _greedy_flags(model, one, 40)
+    assert any(from_the_start)
+    model.set_random_seed(3)
+    model.greedy_episode_start_step = model.num_timesteps + 1
+    assert not any(_greedy_flags(model, one, 40)), "no greedy episode before the start step"
+    model._greedy_episode = None  # a new episode, begun at the start step
+    model.num_timesteps = model.greedy_episode_start_step
+    assert _greedy_flags(model, one, 40) == from_the_start
+
+
 def test_a_saved_model_samples_every_episode_when_loaded(tmp_path):
     """The greedy share is training's (train() sets it from the config): saved, it would make a
     loaded model's sampled actions, outside SB3's rollout loop (which counts the episodes, so one
@@ -129,6 +146,7 @@ def test_a_saved_model_samples_every_episode_when_loaded(tmp_path):
     assert any(_greedy_flags(model, one, 20))
     model.save(tmp_path / "model.zip")
     data, _, _ = load_from_zip_file(tmp_path / "model.zip")
-    assert not {"greedy_episode_share", "_greedy_rng", "_greedy_episode"} & set(data)
+    unsaved = {"greedy_episode_share", "greedy_episode_start_step", "_greedy_rng", "_greedy_episode"}
+    assert not unsaved & set(data)
     loaded = type(model).load(tmp_path / "model.zip", env=make_env(smoke().env))  # as a resume loads it
     assert loaded.greedy_episode_share == 0.0 and not any(_greedy_flags(loaded, one, 20))

@@ -68,6 +68,9 @@ def test_a_resumed_run_may_change_its_share_of_greedy_episodes(tmp_path):
     new = resume(config=ANNEALED, overrides=["algo.greedy_episode_share=0.2"])
     assert new.algo.greedy_episode_share == 0.2 and new.algo.total_timesteps == 500
     assert load_run_config(tmp_path) == new
+    later = resume(config=new, overrides=["algo.greedy_episode_start_fraction=0.8"])
+    assert later.algo.greedy_episode_start_fraction == 0.8 and load_run_config(tmp_path) == later
+    new = resume(config=later, overrides=["algo.greedy_episode_start_fraction=0"])
     with pytest.raises(ValueError, match="can change only"):
         resume(config=new, overrides=["algo.target_entropy=-4"])
     with pytest.raises(ValueError, match=r"greedy_episode_share must lie in \[0, 1\)"):

@@ -1,11 +1,17 @@
-"""The learning-rate schedule: SB3's progress convention and the step size at a given step."""
+"""The learning-rate schedule (SB3's progress convention, the step size at a given step) and the
+greedy episodes' start step."""
 
 import pickle
 
 import pytest
 
 from dasmr.training.config import AlgoConfig
-from dasmr.training.schedule import LinearAnneal, learning_rate_schedule, step_size_at
+from dasmr.training.schedule import (
+    LinearAnneal,
+    greedy_episode_start_step,
+    learning_rate_schedule,
+    step_size_at,
+)
 
 LATE = AlgoConfig(total_timesteps=500, learning_rate_final=3e-5, learning_rate_anneal_start_fraction=0.8)
 
@@ -32,3 +38,10 @@ def test_schedules_pickled_under_the_old_module_still_load():
     old = pickle.dumps(late, protocol=0).replace(b"dasmr.training.schedule", b"dasmr.training.algorithms")
     assert b"dasmr.training.algorithms" in old
     assert pickle.loads(old) == late
+
+
+def test_greedy_episodes_start_at_their_share_of_the_run():
+    assert greedy_episode_start_step(AlgoConfig(total_timesteps=500_000)) == 0
+    half = AlgoConfig(total_timesteps=500_000, greedy_episode_start_fraction=0.5)
+    assert greedy_episode_start_step(half) == 250_000
+    assert greedy_episode_start_step(AlgoConfig(total_timesteps=7, greedy_episode_start_fraction=0.5)) == 4

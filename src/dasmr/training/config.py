@@ -101,6 +101,10 @@ class AlgoConfig:
     standing robot whose speed action flips sign every step, docs/training.md), where the replay
     buffer holds nothing to train it on. 0: SAC's sampled actions throughout. A resumed run may
     change it (``--set``); the training SR in progress.csv counts these episodes too."""
+    greedy_episode_start_fraction: float = 0.0
+    """[share of ``total_timesteps``, 0 to 1) Where the greedy episodes begin: only episodes that
+    start at or after this step may be drawn greedy (``greedy_episode_share``). 0: from the
+    first learned step on. Row 71 of docs/training.md had them from the run's second half (0.5)."""
     ent_coef: str = "auto"
     """Entropy coefficient, "auto" to learn it, or a number as text ("0.1")."""
     target_entropy: str = "auto"
@@ -225,6 +229,7 @@ def validate(config: RunConfig) -> None:
         raise ValueError(f"algo.learning_rate_final must be positive (or null: constant), got {final}")
     _require_share("algo.learning_rate_anneal_start_fraction", a.learning_rate_anneal_start_fraction)
     _require_share("algo.greedy_episode_share", a.greedy_episode_share, "a share of the episodes; 0: none")
+    _require_share("algo.greedy_episode_start_fraction", a.greedy_episode_start_fraction)
     if a.learning_rate_anneal_start_fraction and final is None:
         raise ValueError(
             "algo.learning_rate_anneal_start_fraction needs algo.learning_rate_final (the rate it anneals to)"

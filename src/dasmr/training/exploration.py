@@ -78,9 +78,9 @@ class NumpyExploration:
     copy of the actor (see the module docstring). Deterministic predictions, gSDE (held noise,
     ``algo.exploration_hold_steps`` > 1) and ``numpy_exploration = False`` go to SBX unchanged.
 
-    With ``greedy_episode_share`` > 0 each training episode is drawn, when its first action is
-    asked for, to be greedy with that probability; a greedy episode's actions are the
-    deterministic ones (from the numpy copy too, where it samples)."""
+    With ``greedy_episode_share`` > 0 each training episode from ``greedy_episode_start_step``
+    on is drawn, when its first action is asked for, to be greedy with that probability; a greedy
+    episode's actions are the deterministic ones (from the numpy copy too, where it samples)."""
 
     numpy_exploration: bool = True
     """Sample exploration actions in numpy; set per run from ``algo.numpy_exploration``."""
@@ -88,8 +88,12 @@ class NumpyExploration:
     """Probability that a training episode acts greedily; set by ``train()`` from
     ``algo.greedy_episode_share`` and never saved, so a model loaded outside training, where SB3
     counts no episodes, samples every action."""
+    greedy_episode_start_step: int = 0
+    """Environment step from which episodes may be drawn greedy (an episode that starts before it
+    samples throughout); set by ``train()`` from ``algo.greedy_episode_start_fraction``, never saved."""
     # Provided by the SB3 algorithm class this is mixed into.
     policy: Any
+    num_timesteps: int
     use_sde: bool
     seed: int | None
     _episode_num: int
@@ -104,6 +108,7 @@ class NumpyExploration:
         "_numpy_actor_source",
         "_numpy_rng",
         "greedy_episode_share",
+        "greedy_episode_start_step",
         "_greedy_rng",
         "_greedy_episode",
     )
@@ -128,9 +133,12 @@ class NumpyExploration:
     def _acting_greedily(self) -> bool:
         # SB3 counts finished episodes in _episode_num, so a new count is a new episode: its draw
         # is made once, from a generator of its own, leaving the exploration noise's stream alone.
+        # An episode begun before the start step samples to its end, with no draw spent on it.
         episode = self._episode_num
         if self._greedy_episode is None or self._greedy_episode[0] != episode:
-            self._greedy_episode = (episode, bool(self._greedy_rng.random() < self.greedy_episode_share))
+            started = self.num_timesteps >= self.greedy_episode_start_step
+            greedy = started and bool(self._greedy_rng.random() < self.greedy_episode_share)
+            self._greedy_episode = (episode, greedy)
         return self._greedy_episode[1]
 
     def _current_numpy_actor(self) -> GaussianNumpyActor:

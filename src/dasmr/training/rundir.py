@@ -63,10 +63,11 @@ RESUME_SETTINGS = (
     "algo.learning_rate_final",
     "algo.learning_rate_anneal_start_fraction",
     "algo.greedy_episode_share",
+    "algo.greedy_episode_start_fraction",
     "validation.keep_policies",
 )
 """The config fields a resumed run may change (``dasmr train --resume RUN --set ...``): the
-learning-rate schedule, the share of greedy episodes and whether validated actors are kept,
+learning-rate schedule, the share of greedy episodes and where they begin, whether validated actors are kept,
 which act on the steps still to come only. Anything else would make the checkpoint's buffer,
 networks or counters those of another run."""
 

@@ -1,4 +1,5 @@
-"""The learning-rate schedule of a run: a constant rate (Table I) or a linear anneal.
+"""What a run's config schedules by environment step: the learning rate (a constant rate, as in
+Table I, or a linear anneal) and where greedy training episodes begin.
 
 Pure Python on the config, so that run-directory code (the resume checks in
 :mod:`dasmr.training.rundir`) can read a run's step size without importing JAX or SBX."""
@@ -47,3 +48,10 @@ def step_size_at(algo: AlgoConfig, step: int) -> float:
     if not callable(schedule):
         return schedule
     return schedule(1.0 - min(step, algo.total_timesteps) / algo.total_timesteps)
+
+
+def greedy_episode_start_step(algo: AlgoConfig) -> int:
+    """The environment step from which training episodes may be drawn greedy:
+    ``greedy_episode_start_fraction`` of the run's ``total_timesteps`` (the new total after
+    ``--total-steps``)."""
+    return round(algo.greedy_episode_start_fraction * algo.total_timesteps)

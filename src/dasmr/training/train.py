@@ -24,7 +24,7 @@ from dasmr.training.config import RunConfig, auto_or_number
 from dasmr.training.her_buffer import SafetyHerReplayBuffer
 from dasmr.training.monitor import CSV_NAME, EpisodeLog
 from dasmr.training.rundir import FINAL_MODEL, TENSORBOARD, create_run_dir, load_run_config, resume_config
-from dasmr.training.schedule import learning_rate_schedule
+from dasmr.training.schedule import greedy_episode_start_step, learning_rate_schedule
 
 GOAL_SLOT = (2, 4)
 """Where X_d sits in the env's 16-number observation (see DASMRGoalEnv's observation table)."""
@@ -161,8 +161,9 @@ def train(
         log.restore(checkpoint.meta["log"], checkpoint.step)
         # A new goal sequence: replaying the first episodes' goals would bias the buffer.
         model.set_random_seed(config.algo.seed + checkpoint.step)
-    # From the config, not the checkpoint: a resumed run may have changed it.
+    # From the config, not the checkpoint: a resumed run may have changed them.
     model.greedy_episode_share = config.algo.greedy_episode_share
+    model.greedy_episode_start_step = greedy_episode_start_step(config.algo)
 
     # 4. Callbacks: episode log, checkpoints, validation (of the actor and, if asked, its moving
     # average, restored with the checkpoint), progress bar, clean stop on Ctrl-C.
