@@ -44,6 +44,9 @@ def test_fast_keeps_the_papers_task_reward_and_method():
     assert p.validation.average_decay is None  # the paper's preset validates its actor alone
     assert (f.algo.learning_rate, f.algo.learning_rate_final) == (3e-4, 3e-5)  # annealed ...
     assert f.algo.learning_rate_anneal_start_fraction == 0.8  # ... over the last 100k steps
+    assert f.algo.greedy_episode_share == 0.3  # greedy training episodes ...
+    assert f.algo.greedy_episode_start_fraction == 0.5  # ... in the run's second half
+    assert p.algo.greedy_episode_share == 0.0  # the paper's preset samples every action
     assert f.networks.actor_units == p.networks.actor_units
 
 
@@ -52,6 +55,7 @@ def test_baseline_fast_is_the_baseline_on_the_fast_budget():
     assert bf.env == b.env and bf.her == b.her and bf.algo.algorithm == "sac"
     assert bf.networks == f.networks and bf.algo.total_timesteps == f.algo.total_timesteps
     assert bf.algo.learning_rate_final is None  # SAC's constant step size, as the baseline's
+    assert bf.algo.greedy_episode_share == 0.0  # and SAC's sampled actions throughout
     assert bf.validation == b.validation  # and its validation: the actor alone
 
 

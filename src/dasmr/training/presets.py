@@ -63,6 +63,12 @@ def fast() -> RunConfig:
       56 / 65 % (seed 6, against 59 / 61 %) on the seen / unseen goals (rows 60-61). It is
       validated from 250k on only (``validation.average_start_fraction``): the best models of rows
       60-62 came from 425-475k, and validating it throughout made a timed run 46.3 min (row 62).
+    * from 250k on, 30 % of the training episodes act greedily, with the actor's deterministic
+      action (``algo.greedy_episode_share``, ``algo.greedy_episode_start_fraction``), so the
+      states the evaluated actor drives into reach the replay buffer: on seeds 9, 7 and 5 the
+      kept actors tested at 75 / 82, 88 / 92 and 98 / 98 % against 72 / 80, 80 / 86 and 94 / 95 %
+      without (rows 67 / 71, 62 / 72, 60 / 73). From the run's start they lowered two of five
+      seeds (rows 65-70), with a slow first half.
     """
     return RunConfig(
         algo=AlgoConfig(
@@ -73,6 +79,8 @@ def fast() -> RunConfig:
             policy_delay=1,
             learning_rate_final=3e-5,
             learning_rate_anneal_start_fraction=0.8,
+            greedy_episode_share=0.3,
+            greedy_episode_start_fraction=0.5,
         ),
         her=HerConfig(relabelled_success_terminates=True),
         networks=NetworkConfig(critic_units=(256, 256)),
