@@ -131,8 +131,7 @@ def test_greedy_episodes_begin_at_the_start_step(tmp_path):
     model.set_random_seed(3)
     model.greedy_episode_start_step = model.num_timesteps + 1
     assert not any(_greedy_flags(model, one, 40)), "no greedy episode before the start step"
-    model._greedy_episode = None  # a new episode, begun at the start step
-    model.num_timesteps = model.greedy_episode_start_step
+    model.num_timesteps = model.greedy_episode_start_step  # episode 0 again: a new draw
     assert _greedy_flags(model, one, 40) == from_the_start
 
 

@@ -67,8 +67,8 @@ RESUME_SETTINGS = (
     "validation.keep_policies",
 )
 """The config fields a resumed run may change (``dasmr train --resume RUN --set ...``): the
-learning-rate schedule, the share of greedy episodes and where they begin, whether validated actors are kept,
-which act on the steps still to come only. Anything else would make the checkpoint's buffer,
+learning-rate schedule, the share of greedy episodes and where they begin, and whether validated
+actors are kept, which act on the steps still to come only. Anything else would make the checkpoint's buffer,
 networks or counters those of another run."""
 
 
