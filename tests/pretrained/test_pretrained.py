@@ -40,9 +40,9 @@ def test_it_drives_to_unseen_goals():
         env.close()
     final = np.array([e.distance[-1] for e in episodes])
     start = np.array([e.distance[0] for e in episodes])
-    # The shipped policy scores 97 % on the 100 unseen goals (docs/results.md); random actions
-    # never reach these goals and end about where they start.
-    assert sum(succeeded(e) for e in episodes) >= 5
+    # The shipped policy scores 98 % on the 100 unseen goals and 18 of these 20 (docs/results.md);
+    # random actions never reach these goals and end about where they start.
+    assert sum(succeeded(e) for e in episodes) >= 15
     assert np.median(final) < 0.25 * np.median(start)
 
 
