@@ -8,8 +8,10 @@ import jax
 import numpy as np
 import pytest
 
+from dasmr.cli import main
 from dasmr.deploy.export import export_policy
 from dasmr.deploy.numpy_policy import NumpyPolicy
+from dasmr.evaluation.campaign import candidate_from_export
 from dasmr.evaluation.evaluate import goal_set_metrics
 from dasmr.evaluation.goalsets import unseen_goals
 from dasmr.training.averaging import ActorAverage
@@ -243,3 +245,21 @@ def test_kept_policies_are_the_validated_actors(averaged_run):
     from_kept = NumpyPolicy.load(kept_policy_path(averaged_run, best["steps"], best["actor"]))
     obs = observations(20, seed=3)
     assert all(np.array_equal(from_best.predict(o)[0], from_kept.predict(o)[0]) for o in obs)
+
+
+def test_a_kept_policy_is_evaluated_on_its_runs_task(averaged_run, tmp_path):
+    """Each kept export records its run's env config, seed and step, so ``dasmr evaluate
+    --policy`` takes it as it takes a ``dasmr export`` file."""
+    config = averaged()
+    row = read_validation_rows(averaged_run / VALIDATION_CSV)[-1]
+    path = kept_policy_path(averaged_run, row.steps, row.actor)
+    candidate = candidate_from_export(path)
+    assert candidate.env_config == config.env and candidate.training_seed == config.algo.seed
+    metadata = NumpyPolicy.load(path).metadata
+    recorded = (metadata["steps"], metadata["algorithm"], metadata["source"])
+    assert recorded == (row.steps, "crossq", str(averaged_run))
+    assert metadata.get("actor", CURRENT) == row.actor
+    out = tmp_path / "eval"
+    args = ["evaluate", "--policy", str(path), "--goals", "unseen", "--episodes", "2", "--out", str(out)]
+    assert main(args) == 0
+    assert (out / path.stem / "unseen" / "metrics.json").is_file()

@@ -101,9 +101,8 @@ def export_run(run_dir: Path, fmt: str, out: Path | None = None, best: bool = Fa
     The export carries the run's env config and network sizes as metadata, so it documents the
     robot and task it was trained for. An existing output file is not overwritten.
     """
-    from dasmr.configio import to_dict
     from dasmr.training.loading import load_run_model
-    from dasmr.training.rundir import load_run_config
+    from dasmr.training.rundir import export_metadata, load_run_config
 
     if fmt not in ("npz", "onnx"):
         raise ValueError(f"--format must be npz or onnx, got {fmt!r}")
@@ -113,15 +112,7 @@ def export_run(run_dir: Path, fmt: str, out: Path | None = None, best: bool = Fa
         raise FileExistsError(f"{out} already exists: choose another --out or remove it")
     config = load_run_config(run_dir)
     model = load_run_model(run_dir, best)
-    metadata = {
-        "source": str(run_dir),
-        "algorithm": config.algo.algorithm,
-        "steps": int(model.num_timesteps),
-        "seed": config.algo.seed,
-        "networks": to_dict(config.networks),
-        "env": to_dict(config.env),
-    }
-    policy = export_policy(model, metadata)
+    policy = export_policy(model, {**export_metadata(config, run_dir), "steps": int(model.num_timesteps)})
     if fmt == "npz":
         return policy.save(out)
     from dasmr.deploy.onnx_policy import save_onnx

@@ -8,7 +8,7 @@ import signal
 import sys
 import time
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from multiprocessing import active_children, get_context
 from multiprocessing.pool import AsyncResult, Pool
 from multiprocessing.process import BaseProcess
@@ -164,9 +164,14 @@ class Validator(BaseCallback):
         config: ValidationConfig,
         clock: Callable[[], float],
         average: ActorAverage | None = None,
+        metadata: Mapping[str, object] | None = None,
     ) -> None:
         super().__init__()
         self.run_dir = run_dir
+        self.metadata = dict(metadata) if metadata is not None else {"source": str(run_dir)}
+        """What each validated actor's export records besides its step and actor
+        (:func:`dasmr.training.rundir.export_metadata`), so that a kept one can be evaluated on
+        the run's task (``dasmr evaluate --policy``)."""
         self.average = average
         self.average_start_fraction = config.average_start_fraction
         self.average_from = 0.0
@@ -215,11 +220,12 @@ class Validator(BaseCallback):
         """
         step, wall_time_s = int(self.model.num_timesteps), round(self.clock(), 3)
         self.last_step = step
-        policies = {CURRENT: export_policy(self.model, {"source": str(self.run_dir)})}
+        metadata = {**self.metadata, "steps": step}
+        policies = {CURRENT: export_policy(self.model, metadata)}
         if self.average is not None and step >= self.average_from:
             self.average.update(self.model)  # the updates since the last rollout (end of training)
             with self.average.installed(self.model):
-                policies[AVERAGE] = export_policy(self.model, {"source": str(self.run_dir), "actor": AVERAGE})
+                policies[AVERAGE] = export_policy(self.model, {**metadata, "actor": AVERAGE})
         if self.keep_policies:
             for actor, policy in policies.items():
                 path = kept_policy_path(self.run_dir, step, actor)

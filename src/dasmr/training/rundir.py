@@ -11,7 +11,7 @@ from dataclasses import replace
 from importlib import metadata
 from pathlib import Path
 
-from dasmr.configio import read_json, write_json
+from dasmr.configio import read_json, to_dict, write_json
 from dasmr.training.config import RunConfig, apply_overrides
 from dasmr.training.schedule import step_size_at
 
@@ -70,6 +70,20 @@ RESUME_SETTINGS = (
 learning-rate schedule, the share of greedy episodes and where they begin, and whether validated
 actors are kept, which act on the steps still to come only. Anything else would make the checkpoint's buffer,
 networks or counters those of another run."""
+
+
+def export_metadata(config: RunConfig, run_dir: Path) -> dict[str, object]:
+    """What every policy export of a run records about it (``dasmr export`` and the actors that
+    ``validation.keep_policies`` keeps): the run, its algorithm and seed, its network sizes and the
+    env config it trained on, so an export is evaluated on its own task. The export adds its
+    ``steps``."""
+    return {
+        "source": str(run_dir),
+        "algorithm": config.algo.algorithm,
+        "seed": config.algo.seed,
+        "networks": to_dict(config.networks),
+        "env": to_dict(config.env),
+    }
 
 
 def resume_config(

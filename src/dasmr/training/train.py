@@ -23,7 +23,14 @@ from dasmr.training.checkpoint import latest_checkpoint
 from dasmr.training.config import RunConfig, auto_or_number
 from dasmr.training.her_buffer import SafetyHerReplayBuffer
 from dasmr.training.monitor import CSV_NAME, EpisodeLog
-from dasmr.training.rundir import FINAL_MODEL, TENSORBOARD, create_run_dir, load_run_config, resume_config
+from dasmr.training.rundir import (
+    FINAL_MODEL,
+    TENSORBOARD,
+    create_run_dir,
+    export_metadata,
+    load_run_config,
+    resume_config,
+)
 from dasmr.training.schedule import greedy_episode_start_step, learning_rate_schedule
 
 GOAL_SLOT = (2, 4)
@@ -184,6 +191,7 @@ def train(
         config.validation,
         lambda: log.wall_time_offset_s + episodes.elapsed_s(),
         average,
+        export_metadata(config, run_dir),
     )
     if checkpoint is not None:
         validator.log.restore(checkpoint.step)
