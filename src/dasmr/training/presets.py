@@ -67,8 +67,12 @@ def fast() -> RunConfig:
       action (``algo.greedy_episode_share``, ``algo.greedy_episode_start_fraction``), so the
       states the evaluated actor drives into reach the replay buffer: on seeds 9, 7 and 5 the
       kept actors tested at 75 / 82, 88 / 92 and 98 / 98 % against 72 / 80, 80 / 86 and 94 / 95 %
-      without (rows 67 / 71, 62 / 72, 60 / 73). From the run's start they lowered two of five
-      seeds (rows 65-70), with a slow first half.
+      without (rows 67 / 71, 62 / 72, 60 / 73); seed 8 at 96 / 100 % against 76 / 81 % (rows
+      63 / 74). Seed 6 (row 75) never took off in the first half, which they leave as it was,
+      and tested at 29 / 25 % (56 / 65 % without, row 61): over the five seeds the median kept
+      actor rose from 76 / 81 % to 88 / 92 %, the mean stayed level (77.2 / 79.4 % against
+      75.6 / 81.4 %). From the run's start they lowered two of five seeds (rows 65-70), with a
+      slow first half.
     """
     return RunConfig(
         algo=AlgoConfig(
