@@ -2,11 +2,13 @@
 
 Why: the wheel and steering set-points are rate-limited (2 pi rad/s^2, pi/6 rad/s), so white
 noise at 40 Hz integrates away and the robot barely moves; holding each noise draw for N steps
-(``algo.exploration_hold_steps``) lets it drive off. For each N, runs episodes of squashed
-Gaussian actions tanh(z), z ~ N(0, 1) redrawn every N steps, on the paper's scene, and prints the
-median over episodes of the farthest the centre got from its start [m].
+(``algo.exploration_hold_steps``, or ``algo.warmup_hold_steps`` for the random warm-up) lets it
+drive off. For each N, runs episodes of actions redrawn every N steps, on the paper's scene, and
+prints the median over episodes of the farthest the centre got from its start [m]. The actions
+are squashed Gaussian, tanh(z) with z ~ N(0, 1) (``--draw gaussian``: the actor's noise), or
+uniform in the action box (``--draw uniform``: SB3's warm-up actions).
 
-    python benchmarks/exploration_reach.py [--holds 1,8,32] [--episodes 5] [--seed 0]
+    python benchmarks/exploration_reach.py [--holds 1,8,32] [--episodes 5] [--seed 0] [--draw gaussian]
 """
 
 from __future__ import annotations
@@ -25,14 +27,16 @@ FAR_GOAL = (-2.0, 2.0)
 episode by reaching it."""
 
 
-def farthest_reach_m(env: DASMRGoalEnv, hold_steps: int, rng: np.random.Generator) -> float:
-    """One episode of held squashed-Gaussian actions; the farthest distance from the start [m]."""
+def farthest_reach_m(env: DASMRGoalEnv, hold_steps: int, rng: np.random.Generator, draw: str) -> float:
+    """One episode of held random actions (``draw``: "gaussian" or "uniform"); the farthest
+    distance from the start [m]."""
     obs, _ = env.reset(options={"goal": FAR_GOAL})
     start = obs["achieved_goal"].astype(np.float64)
     farthest = 0.0
     for t in range(env.config.max_episode_steps):
         if t % hold_steps == 0:
-            action = np.tanh(rng.standard_normal(2)).astype(np.float32)
+            z = rng.standard_normal(2) if draw == "gaussian" else None
+            action = (np.tanh(z) if z is not None else rng.uniform(-1.0, 1.0, 2)).astype(np.float32)
         obs, _, terminated, truncated, _ = env.step(action)
         farthest = max(farthest, float(np.linalg.norm(obs["achieved_goal"] - start)))
         if terminated or truncated:
@@ -45,17 +49,21 @@ def main() -> None:
     parser.add_argument("--holds", default="1,8,32", help="noise hold lengths N [steps], comma-separated")
     parser.add_argument("--episodes", type=int, default=5)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--draw", choices=("gaussian", "uniform"), default="gaussian")
     args = parser.parse_args()
     holds = [int(h) for h in args.holds.split(",")]
     if any(h < 1 for h in holds) or args.episodes < 1:
         parser.error("hold lengths and --episodes must be positive integers")
     env = DASMRGoalEnv()
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores")
-    print(f"{args.episodes} episodes of at most {env.config.max_episode_steps} steps per hold length")
+    print(
+        f"{args.episodes} episodes of at most {env.config.max_episode_steps} steps per hold length, "
+        f"{args.draw} actions"
+    )
     try:
         for hold in holds:
             rng = np.random.default_rng(args.seed)
-            reach = [farthest_reach_m(env, hold, rng) for _ in range(args.episodes)]
+            reach = [farthest_reach_m(env, hold, rng, args.draw) for _ in range(args.episodes)]
             print(
                 f"noise held {hold:3d} steps: farthest from start median {statistics.median(reach):.2f} m "
                 f"(min {min(reach):.2f}, max {max(reach):.2f})"

@@ -2,6 +2,7 @@
 
 import csv
 import functools
+import itertools
 import os
 import pickle
 import signal
@@ -236,6 +237,39 @@ def test_exploration_noise_is_held_for_the_configured_steps(tmp_path, hold):
     # Held: the same observation gives the same noisy action until the noise is redrawn.
     assert np.array_equal(first, again) == (hold > 1)
     assert not np.array_equal(first, redrawn)
+
+
+@pytest.mark.parametrize("hold", [1, 4])
+def test_warmup_actions_are_held_for_the_configured_steps(tmp_path, hold):
+    """Before learning_starts each uniform random action is repeated for ``hold`` steps; from
+    learning_starts on the actor samples afresh every step."""
+    from dasmr.training.train import build_model, make_env
+
+    config = apply_overrides(smoke(), [f"algo.warmup_hold_steps={hold}"])
+    model = build_model(config, make_env(config.env), tmp_path)
+    starts = config.algo.learning_starts
+    actions = []
+    for step in range(12):
+        model.num_timesteps = step
+        action, buffer_action = model._sample_action(starts)
+        assert np.array_equal(action, buffer_action)  # the action box is [-1, 1] already
+        actions.append(action)
+    blocks = [actions[i : i + hold] for i in range(0, 12, hold)]
+    assert all(np.array_equal(a, block[0]) for block in blocks for a in block)
+    assert all(not np.array_equal(x[0], y[0]) for x, y in itertools.pairwise(blocks))
+    model._last_obs = {key: value[None] for key, value in observations(1)[0].items()}
+    model.num_timesteps = starts
+    first, _ = model._sample_action(starts)
+    model.num_timesteps = starts + 1
+    second, _ = model._sample_action(starts)
+    assert not np.array_equal(first, second)
+
+
+def test_warmup_hold_and_held_exploration_noise_exclude_each_other():
+    with pytest.raises(ValueError, match="set one of them"):
+        apply_overrides(
+            smoke(), ["algo.train_freq=4", "algo.warmup_hold_steps=4", "algo.exploration_hold_steps=4"]
+        )
 
 
 @pytest.mark.parametrize(("setting", "expected"), [("auto", -2.0), ("-6", -6.0)])

@@ -88,6 +88,15 @@ class AlgoConfig:
     normal draw for this many steps, from the first step on (random warm-up actions included), so
     the exploration survives the actuators' ramps; it must divide ``train_freq``, since SB3 also
     redraws the noise at the start of every collection phase."""
+    warmup_hold_steps: int = 1
+    """[control steps] How long each random warm-up action (the first ``learning_starts`` steps,
+    drawn uniformly from the action box by SB3) is held before the next is drawn. White noise at
+    40 Hz integrates away in the actuators' ramps: redrawn every step it takes the robot a median
+    0.40 m from the start in an 800-step episode, held 32 steps 1.57 m (20 episodes,
+    ``benchmarks/exploration_reach.py --draw uniform``), so the warm-up's achieved positions,
+    which HER relabels as goals, reach into the goal region on both sides of the obstacle. 1: SB3's
+    fresh draw every step. Only the warm-up: the actor's own exploration noise is
+    ``exploration_hold_steps``."""
     numpy_exploration: bool = True
     """Draw the stochastic exploration actions from a numpy copy of the actor: the squashed
     Gaussian SBX samples, from a numpy generator, about 0.4 ms per environment step cheaper on a
@@ -209,6 +218,7 @@ def validate(config: RunConfig) -> None:
         "algo.gradient_steps": a.gradient_steps,
         "algo.policy_delay": a.policy_delay,
         "algo.exploration_hold_steps": a.exploration_hold_steps,
+        "algo.warmup_hold_steps": a.warmup_hold_steps,
         "her.n_sampled_goal": config.her.n_sampled_goal,
         "log.log_every_episodes": config.log.log_every_episodes,
         "log.window_episodes": config.log.window_episodes,
@@ -247,6 +257,11 @@ def validate(config: RunConfig) -> None:
         raise ValueError(
             f"algo.exploration_hold_steps ({a.exploration_hold_steps}) must divide algo.train_freq "
             f"({a.train_freq}): the noise is redrawn at every collection phase anyway"
+        )
+    if a.warmup_hold_steps > 1 and a.exploration_hold_steps > 1:
+        raise ValueError(
+            "algo.warmup_hold_steps applies to SB3's uniform warm-up actions; with "
+            "algo.exploration_hold_steps > 1 the warm-up already holds the actor's noise: set one of them"
         )
     if a.batch_size > a.buffer_size:
         raise ValueError(f"algo.batch_size ({a.batch_size}) exceeds algo.buffer_size ({a.buffer_size})")

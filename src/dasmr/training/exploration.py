@@ -11,7 +11,9 @@ with the model's seed.
 
 The same mixin runs a share of the training episodes greedily (``algo.greedy_episode_share``):
 their actions are the actor's mode, the deterministic action that evaluation rolls out, so that
-the states the evaluated actor drives into reach the replay buffer.
+the states the evaluated actor drives into reach the replay buffer. It also holds SB3's random
+warm-up actions for ``algo.warmup_hold_steps`` steps each, so that they survive the actuators'
+ramps.
 """
 
 from __future__ import annotations
@@ -80,7 +82,10 @@ class NumpyExploration:
 
     With ``greedy_episode_share`` > 0 each training episode from ``greedy_episode_start_step``
     on is drawn, when its first action is asked for, to be greedy with that probability; a greedy
-    episode's actions are the deterministic ones (from the numpy copy too, where it samples)."""
+    episode's actions are the deterministic ones (from the numpy copy too, where it samples).
+
+    With ``warmup_hold_steps`` > 1 each of SB3's uniform warm-up actions (before
+    ``learning_starts``) is kept for that many environment steps, counted from the run's first."""
 
     numpy_exploration: bool = True
     """Sample exploration actions in numpy; set per run from ``algo.numpy_exploration``."""
@@ -91,6 +96,9 @@ class NumpyExploration:
     greedy_episode_start_step: int = 0
     """Environment step from which episodes may be drawn greedy (an episode that starts before it
     samples throughout); set by ``train()`` from ``algo.greedy_episode_start_fraction``, never saved."""
+    warmup_hold_steps: int = 1
+    """Environment steps each random warm-up action is held; set per run from
+    ``algo.warmup_hold_steps`` (an instance attribute, saved with the model)."""
     # Provided by the SB3 algorithm class this is mixed into.
     policy: Any
     num_timesteps: int
@@ -103,6 +111,8 @@ class NumpyExploration:
     """Draws the greedy episodes; (re)made by :meth:`set_random_seed`."""
     _greedy_episode: tuple[int, bool] | None
     """The episode number the last greedy draw was made for, and its outcome."""
+    _warmup_action: tuple[np.ndarray, np.ndarray] | None = None
+    """The warm-up action being held, as SB3's ``_sample_action`` returned it."""
     _UNSAVED = (
         "_numpy_actor",
         "_numpy_actor_source",
@@ -111,6 +121,7 @@ class NumpyExploration:
         "greedy_episode_start_step",
         "_greedy_rng",
         "_greedy_episode",
+        "_warmup_action",
     )
 
     def predict(
@@ -129,6 +140,20 @@ class NumpyExploration:
         if greedy:
             return actor.policy.action(observation), state
         return actor.sample(observation, self._numpy_rng), state
+
+    def _sample_action(
+        self, learning_starts: int, action_noise: Any = None, n_envs: int = 1
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """SB3's exploration action; a warm-up one is drawn every ``warmup_hold_steps`` steps
+        and repeated in between."""
+        if self.warmup_hold_steps <= 1 or self.num_timesteps >= learning_starts:
+            return super()._sample_action(learning_starts, action_noise, n_envs)
+        # Counted from the run's first step, so a resume keeps the holds' boundaries; one inside
+        # a hold (nothing held in memory) draws afresh.
+        if self._warmup_action is None or self.num_timesteps % self.warmup_hold_steps == 0:
+            self._warmup_action = super()._sample_action(learning_starts, action_noise, n_envs)
+        action, buffer_action = self._warmup_action
+        return action.copy(), buffer_action.copy()
 
     def _acting_greedily(self) -> bool:
         # SB3 counts finished episodes in _episode_num, so a new count is a new episode: its draw

@@ -97,6 +97,7 @@ def build_model(config: RunConfig, env: Monitor, tensorboard_dir: Path) -> OffPo
     model = algorithm_class(a)("MultiInputPolicy", env, **kwargs)
     # An instance attribute, so saved with the model and restored when a run resumes.
     model.numpy_exploration = a.numpy_exploration
+    model.warmup_hold_steps = a.warmup_hold_steps
     return model
 
 
