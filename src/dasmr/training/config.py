@@ -94,9 +94,10 @@ class AlgoConfig:
     40 Hz integrates away in the actuators' ramps: redrawn every step it takes the robot a median
     0.40 m from the start in an 800-step episode, held 32 steps 1.57 m (20 episodes,
     ``benchmarks/exploration_reach.py --draw uniform``), so the warm-up's achieved positions,
-    which HER relabels as goals, reach into the goal region on both sides of the obstacle. 1: SB3's
-    fresh draw every step. Only the warm-up: the actor's own exploration noise is
-    ``exploration_hold_steps``."""
+    which HER relabels as goals, reach farther towards the goal region. 1: SB3's fresh draw every
+    step. Only the warm-up: the actor's own exploration noise is ``exploration_hold_steps``. With
+    50k warm-up steps held 32, seeds 6 and 10 took off no earlier than without (docs/training.md,
+    rows 81-82)."""
     numpy_exploration: bool = True
     """Draw the stochastic exploration actions from a numpy copy of the actor: the squashed
     Gaussian SBX samples, from a numpy generator, about 0.4 ms per environment step cheaper on a
