@@ -35,8 +35,8 @@ def farthest_reach_m(env: DASMRGoalEnv, hold_steps: int, rng: np.random.Generato
     farthest = 0.0
     for t in range(env.config.max_episode_steps):
         if t % hold_steps == 0:
-            z = rng.standard_normal(2) if draw == "gaussian" else None
-            action = (np.tanh(z) if z is not None else rng.uniform(-1.0, 1.0, 2)).astype(np.float32)
+            drawn = np.tanh(rng.standard_normal(2)) if draw == "gaussian" else rng.uniform(-1.0, 1.0, 2)
+            action = drawn.astype(np.float32)
         obs, _, terminated, truncated, _ = env.step(action)
         farthest = max(farthest, float(np.linalg.norm(obs["achieved_goal"] - start)))
         if terminated or truncated:
