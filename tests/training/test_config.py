@@ -113,11 +113,22 @@ def test_overrides_are_typed():
         ("algo.learning_rate_anneal_start_fraction=0.5", "needs algo.learning_rate_final"),
         ("algo.learning_rate_anneal_start_fraction=-1", "anneal_start_fraction must lie in"),
         ("algo.learning_rate_anneal_start_fraction=1", "anneal_start_fraction must lie in"),
+        ("algo.exploration_noise_exponent=-1", "exploration_noise_exponent must be >= 0"),
+        ("algo.exploration_noise_exponent=true", "exploration_noise_exponent must be a number"),
+        ('algo.exploration_noise_exponent="pink"', "exploration_noise_exponent must be a number"),
     ],
 )
 def test_bad_overrides_name_the_field(override, message):
     with pytest.raises(ValueError, match=message):
         apply_overrides(preset("paper"), [override])
+
+
+@pytest.mark.parametrize("other", ["algo.exploration_hold_steps=16", "algo.numpy_exploration=false"])
+def test_coloured_noise_needs_the_numpy_sampler(other):
+    fast = preset("fast")
+    assert apply_overrides(fast, ["algo.exploration_noise_exponent=1"]).algo.exploration_noise_exponent == 1
+    with pytest.raises(ValueError, match="exploration_noise_exponent colours the numpy sampler"):
+        apply_overrides(fast, ["algo.exploration_noise_exponent=1", other])
 
 
 SHARES = [

@@ -4,6 +4,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from colorednoise import powerlaw_psd_gaussian
 from stable_baselines3.common.save_util import load_from_zip_file
 
 from dasmr.training.config import RunConfig
@@ -149,3 +150,33 @@ def test_a_saved_model_samples_every_episode_when_loaded(tmp_path):
     assert not unsaved & set(data)
     loaded = type(model).load(tmp_path / "model.zip", env=make_env(smoke().env))  # as a resume loads it
     assert loaded.greedy_episode_share == 0.0 and not any(_greedy_flags(loaded, one, 20))
+
+
+def _lag_one_correlation(series: np.ndarray) -> float:
+    return float(np.corrcoef(series[:-1], series[1:])[0, 1])
+
+
+def test_coloured_noise_is_one_sequence_per_episode(tmp_path):
+    """With exploration_noise_exponent 1 (pink) an episode's sampled actions take their noise from
+    one (1/f) sequence of the episode's length, drawn from the run's numpy generator; the next
+    episode draws a new one. The white sampler's noise, as the control, is uncorrelated."""
+    model = _model(tmp_path, exploration_noise_exponent=1.0)
+    steps = model.noise_sequence_steps
+    assert steps == smoke().env.max_episode_steps
+    one = {k: v[0] for k, v in _observations(model, 1, seed=5).items()}
+    actor = model._current_numpy_actor()
+    model.set_random_seed(11)
+    model._episode_num = 0
+    actions = np.array([model.predict(one, deterministic=False)[0] for _ in range(steps)])
+    expected = powerlaw_psd_gaussian(1.0, (2, steps), random_state=np.random.default_rng(11))
+    np.testing.assert_allclose(actions, [actor.sample(one, expected[:, k]) for k in range(steps)], atol=1e-6)
+    assert min(_lag_one_correlation(row) for row in expected) > 0.5
+    model._episode_num = 1
+    next_episode = model.predict(one, deterministic=False)[0]
+    assert not np.allclose(next_episode, actions[-1], atol=1e-3)
+    assert not np.allclose(next_episode, actor.sample(one, expected[:, 0]), atol=1e-3)
+
+    white = _model(tmp_path / "white")
+    white.set_random_seed(11)
+    noise = np.array([white._exploration_noise((2,)) for _ in range(steps)])
+    assert max(abs(_lag_one_correlation(row)) for row in noise.T) < 0.3

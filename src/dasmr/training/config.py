@@ -98,6 +98,16 @@ class AlgoConfig:
     step. Only the warm-up: the actor's own exploration noise is ``exploration_hold_steps``. With
     50k warm-up steps held 32, seeds 6 and 10 took off no earlier than without (docs/training.md,
     rows 81-82)."""
+    exploration_noise_exponent: float = 0.0
+    """Colour of the actor's exploration noise: beta of its (1/f)^beta power spectrum, one
+    unit-variance sequence per training episode (``colorednoise``) in place of a fresh standard
+    normal draw per step. 0: white, SAC's own; 1: pink, the default that Eberhard et al. ("Pink
+    Noise Is All You Need", ICLR 2023) found best across tasks; 2: red (Brownian). Only the
+    behaviour changes: the actor's distribution, its log-probabilities and every update stay
+    SAC's. Why: white noise at 40 Hz integrates away in the actuators' ramps, while the
+    low-frequency content of coloured noise survives them (``benchmarks/exploration_reach.py
+    --exponent``: median farthest reach of an 800-step episode 0.37 m white, 1.16 m at 0.5,
+    2.14 m pink, 3.09 m red). Needs ``numpy_exploration`` and no ``exploration_hold_steps``."""
     numpy_exploration: bool = True
     """Draw the stochastic exploration actions from a numpy copy of the actor: the squashed
     Gaussian SBX samples, from a numpy generator, about 0.4 ms per environment step cheaper on a
@@ -263,6 +273,14 @@ def validate(config: RunConfig) -> None:
         raise ValueError(
             "algo.warmup_hold_steps applies to SB3's uniform warm-up actions; with "
             "algo.exploration_hold_steps > 1 the warm-up already holds the actor's noise: set one of them"
+        )
+    beta = a.exploration_noise_exponent
+    if not (math.isfinite(beta) and beta >= 0):
+        raise ValueError(f"algo.exploration_noise_exponent must be >= 0 (0: white noise), got {beta}")
+    if beta > 0 and (a.exploration_hold_steps > 1 or not a.numpy_exploration):
+        raise ValueError(
+            "algo.exploration_noise_exponent colours the numpy sampler's noise: it needs "
+            "algo.numpy_exploration=true and algo.exploration_hold_steps=1 (SBX's held noise replaces it)"
         )
     if a.batch_size > a.buffer_size:
         raise ValueError(f"algo.batch_size ({a.batch_size}) exceeds algo.buffer_size ({a.buffer_size})")

@@ -13,7 +13,10 @@ The same mixin runs a share of the training episodes greedily (``algo.greedy_epi
 their actions are the actor's mode, the deterministic action that evaluation rolls out, so that
 the states the evaluated actor drives into reach the replay buffer. It also holds SB3's random
 warm-up actions for ``algo.warmup_hold_steps`` steps each, so that they survive the actuators'
-ramps.
+ramps, and can colour the actor's exploration noise (``algo.exploration_noise_exponent``): one
+Gaussian (1/f)^beta sequence per episode from the ``colorednoise`` library, as pink-noise
+exploration (Eberhard et al., "Pink Noise Is All You Need", ICLR 2023) draws it, in place of a
+fresh standard normal draw per step.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from colorednoise import powerlaw_psd_gaussian
 
 from dasmr.deploy.export import export_policy, fold_actor
 from dasmr.deploy.numpy_policy import NumpyPolicy
@@ -43,13 +47,13 @@ class GaussianNumpyActor:
         """Mean and standard deviation of the pre-tanh Gaussian, each shape (n, action dim)."""
         return self._heads(self.policy.features(observation)[0])
 
-    def sample(self, observation: dict[str, np.ndarray], rng: np.random.Generator) -> np.ndarray:
+    def sample(self, observation: dict[str, np.ndarray], noise: np.ndarray) -> np.ndarray:
         """Stochastic actions in the action box, shape (n, action dim) or (action dim,) for one
-        observation."""
+        observation, from ``noise``: standard normal draws of the actions' shape, the
+        reparametrisation's epsilon."""
         h, single = self.policy.features(observation)
         mean, std = self._heads(h)
-        noise = rng.standard_normal(mean.shape, dtype=np.float32)
-        action = self.policy.scale(np.tanh(mean + std * noise))
+        action = self.policy.scale(np.tanh(mean + std * noise.astype(np.float32, copy=False)))
         return action[0] if single else action
 
     def _heads(self, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -85,7 +89,13 @@ class NumpyExploration:
     episode's actions are the deterministic ones (from the numpy copy too, where it samples).
 
     With ``warmup_hold_steps`` > 1 each of SB3's uniform warm-up actions (before
-    ``learning_starts``) is kept for that many environment steps, counted from the run's first."""
+    ``learning_starts``) is kept for that many environment steps, counted from the run's first.
+
+    With ``exploration_noise_exponent`` > 0 the sampled actions' noise is coloured: each training
+    episode draws, at its first sampled action, one (1/f)^exponent Gaussian sequence of
+    ``noise_sequence_steps`` steps per action dimension (unit variance), and its k-th sampled
+    action takes the sequence's k-th value (with several envs, a new sequence starts whenever any
+    of them ends an episode)."""
 
     numpy_exploration: bool = True
     """Sample exploration actions in numpy; set per run from ``algo.numpy_exploration``."""
@@ -99,8 +109,15 @@ class NumpyExploration:
     warmup_hold_steps: int = 1
     """Environment steps each random warm-up action is held; set per run from
     ``algo.warmup_hold_steps`` (an instance attribute, saved with the model)."""
+    exploration_noise_exponent: float = 0.0
+    """Colour of the exploration noise, beta of its (1/f)^beta power spectrum (0: white); set per
+    run from ``algo.exploration_noise_exponent`` (saved with the model)."""
+    noise_sequence_steps: int = 800
+    """Length of each episode's coloured sequence [steps]: the env's step limit, set per run from
+    ``env.max_episode_steps`` (saved with the model)."""
     # Provided by the SB3 algorithm class this is mixed into.
     policy: Any
+    action_space: Any
     num_timesteps: int
     use_sde: bool
     seed: int | None
@@ -113,6 +130,9 @@ class NumpyExploration:
     """The episode number the last greedy draw was made for, and its outcome."""
     _warmup_action: tuple[np.ndarray, np.ndarray] | None = None
     """The warm-up action being held, as SB3's ``_sample_action`` returned it."""
+    _noise_sequence: tuple[int, np.ndarray, int] | None = None
+    """The episode number the coloured sequence was drawn for, the sequence (action shape plus
+    time) and how many of its values were used."""
     _UNSAVED = (
         "_numpy_actor",
         "_numpy_actor_source",
@@ -122,6 +142,7 @@ class NumpyExploration:
         "_greedy_rng",
         "_greedy_episode",
         "_warmup_action",
+        "_noise_sequence",
     )
 
     def predict(
@@ -139,7 +160,23 @@ class NumpyExploration:
         actor = self._current_numpy_actor()
         if greedy:
             return actor.policy.action(observation), state
-        return actor.sample(observation, self._numpy_rng), state
+        rows = np.shape(next(iter(observation.values())))[:-1]  # () for one observation, (n,) for n
+        return actor.sample(observation, self._exploration_noise((*rows, *self.action_space.shape))), state
+
+    def _exploration_noise(self, shape: tuple[int, ...]) -> np.ndarray:
+        # White: a fresh draw per step. Coloured: the next value of this episode's sequence; SB3
+        # counts finished episodes in _episode_num, so a new count starts a new sequence.
+        if self.exploration_noise_exponent <= 0:
+            return self._numpy_rng.standard_normal(shape, dtype=np.float32)
+        episode = self._episode_num
+        if self._noise_sequence is None or self._noise_sequence[0] != episode:
+            beta, size = self.exploration_noise_exponent, (*shape, self.noise_sequence_steps)
+            sequence = powerlaw_psd_gaussian(beta, size, random_state=self._numpy_rng)
+            self._noise_sequence = (episode, sequence, 0)
+        _, sequence, used = self._noise_sequence
+        # Past the sequence's end (only if an episode outlasts it) the sequence starts over.
+        self._noise_sequence = (episode, sequence, used + 1)
+        return sequence[..., used % self.noise_sequence_steps]
 
     def _sample_action(
         self, learning_starts: int, action_noise: Any = None, n_envs: int = 1
@@ -175,7 +212,8 @@ class NumpyExploration:
         return self._numpy_actor
 
     def set_random_seed(self, seed: int | None = None) -> None:
-        """SB3's seeding, and the numpy sampler's and the greedy draw's generators reseeded with it.
+        """SB3's seeding, and the numpy sampler's and the greedy draw's generators reseeded with it
+        (a coloured sequence is drawn afresh from the next action on).
 
         SBX's model setup calls this on construction and on load, so both generators exist
         before the first action."""
@@ -183,6 +221,7 @@ class NumpyExploration:
         self._numpy_rng = np.random.default_rng(seed)
         self._greedy_rng = _greedy_generator(seed)
         self._greedy_episode = None
+        self._noise_sequence = None
 
     def _excluded_save_params(self) -> list[str]:
         # The copy is rebuilt from the actor on demand (saving it would duplicate the actor), the

@@ -98,6 +98,8 @@ def build_model(config: RunConfig, env: Monitor, tensorboard_dir: Path) -> OffPo
     # An instance attribute, so saved with the model and restored when a run resumes.
     model.numpy_exploration = a.numpy_exploration
     model.warmup_hold_steps = a.warmup_hold_steps
+    model.exploration_noise_exponent = a.exploration_noise_exponent
+    model.noise_sequence_steps = config.env.max_episode_steps
     return model
 
 
