@@ -47,6 +47,8 @@ def test_fast_keeps_the_papers_task_reward_and_method():
     assert f.algo.greedy_episode_share == 0.3  # greedy training episodes ...
     assert f.algo.greedy_episode_start_fraction == 0.5  # ... in the run's second half
     assert p.algo.greedy_episode_share == 0.0  # the paper's preset samples every action
+    assert f.algo.exploration_noise_exponent == 1.0  # pink exploration noise ...
+    assert p.algo.exploration_noise_exponent == 0.0  # ... where the paper's is white
     assert f.networks.actor_units == p.networks.actor_units
 
 
@@ -56,6 +58,7 @@ def test_baseline_fast_is_the_baseline_on_the_fast_budget():
     assert bf.networks == f.networks and bf.algo.total_timesteps == f.algo.total_timesteps
     assert bf.algo.learning_rate_final is None  # SAC's constant step size, as the baseline's
     assert bf.algo.greedy_episode_share == 0.0  # and SAC's sampled actions throughout
+    assert bf.algo.exploration_noise_exponent == 0.0  # with SAC's white noise
     assert bf.validation == b.validation  # and its validation: the actor alone
 
 
@@ -126,9 +129,11 @@ def test_bad_overrides_name_the_field(override, message):
 @pytest.mark.parametrize("other", ["algo.exploration_hold_steps=16", "algo.numpy_exploration=false"])
 def test_coloured_noise_needs_the_numpy_sampler(other):
     fast = preset("fast")
-    assert apply_overrides(fast, ["algo.exploration_noise_exponent=1"]).algo.exploration_noise_exponent == 1
-    with pytest.raises(ValueError, match="exploration_noise_exponent colours the numpy sampler"):
-        apply_overrides(fast, ["algo.exploration_noise_exponent=1", other])
+    with pytest.raises(ValueError, match="exploration_noise_exponent colours the numpy sampler") as refused:
+        apply_overrides(fast, [other])  # fast's pink noise with either of them
+    assert "set algo.exploration_noise_exponent=0 too" in str(refused.value)  # says what to do
+    white = apply_overrides(fast, ["algo.exploration_noise_exponent=0", other])
+    assert white.algo.exploration_noise_exponent == 0
 
 
 SHARES = [

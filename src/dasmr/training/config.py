@@ -107,7 +107,8 @@ class AlgoConfig:
     SAC's. Why: white noise at 40 Hz integrates away in the actuators' ramps, while the
     low-frequency content of coloured noise survives them (``benchmarks/exploration_reach.py
     --exponent``: median farthest reach of an 800-step episode 0.37 m white, 1.16 m at 0.5,
-    2.14 m pink, 3.09 m red). Needs ``numpy_exploration`` and no ``exploration_hold_steps``."""
+    2.14 m pink, 3.09 m red). Needs ``numpy_exploration`` and no ``exploration_hold_steps``.
+    1 in the ``fast`` preset (session 27, docs/training.md rows 85-88), 0 in the others."""
     numpy_exploration: bool = True
     """Draw the stochastic exploration actions from a numpy copy of the actor: the squashed
     Gaussian SBX samples, from a numpy generator, about 0.4 ms per environment step cheaper on a
@@ -280,7 +281,8 @@ def validate(config: RunConfig) -> None:
     if beta > 0 and (a.exploration_hold_steps > 1 or not a.numpy_exploration):
         raise ValueError(
             "algo.exploration_noise_exponent colours the numpy sampler's noise: it needs "
-            "algo.numpy_exploration=true and algo.exploration_hold_steps=1 (SBX's held noise replaces it)"
+            "algo.numpy_exploration=true and algo.exploration_hold_steps=1 (SBX's held noise replaces it); "
+            "for held noise or SBX's sampler set algo.exploration_noise_exponent=0 too (fast sets 1)"
         )
     if a.batch_size > a.buffer_size:
         raise ValueError(f"algo.batch_size ({a.batch_size}) exceeds algo.buffer_size ({a.buffer_size})")

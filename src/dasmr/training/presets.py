@@ -73,6 +73,14 @@ def fast() -> RunConfig:
       actor rose from 76 / 81 % to 88 / 92 %, the mean stayed level (77.2 / 79.4 % against
       75.6 / 81.4 %). From the run's start they lowered two of five seeds (rows 65-70), with a
       slow first half.
+    * pink exploration noise (``algo.exploration_noise_exponent`` 1): each training episode's
+      sampling noise is one (1/f) Gaussian sequence instead of a fresh draw per step, whose slow
+      content survives the actuators' ramps (2.14 m reached per episode against 0.37 m). The
+      preset's weak seeds never took off in the first half, driving one route for every goal;
+      with pink noise seed 6's kept actor tested at 80 / 77 % (29 / 25 % without, row 75) and
+      seed 10's at 88 / 96 %, while the strong seeds 5 and 8 gave up a little (91 / 95 % and
+      91 / 94 % against 98 / 98 % and 96 / 100 %): on seeds 6, 5 and 8 the mean rose from
+      74.3 / 74.3 % to 87.3 / 88.7 %, no collisions on any of the four (rows 85-88).
     """
     return RunConfig(
         algo=AlgoConfig(
@@ -85,6 +93,7 @@ def fast() -> RunConfig:
             learning_rate_anneal_start_fraction=0.8,
             greedy_episode_share=0.3,
             greedy_episode_start_fraction=0.5,
+            exploration_noise_exponent=1.0,
         ),
         her=HerConfig(relabelled_success_terminates=True),
         networks=NetworkConfig(critic_units=(256, 256)),
