@@ -119,6 +119,8 @@ def test_overrides_are_typed():
         ("algo.exploration_noise_exponent=-1", "exploration_noise_exponent must be >= 0"),
         ("algo.exploration_noise_exponent=true", "exploration_noise_exponent must be a number"),
         ('algo.exploration_noise_exponent="pink"', "exploration_noise_exponent must be a number"),
+        ("algo.exploration_noise_end_fraction=1.5", re.escape("end_fraction must lie in [0, 1]")),
+        ("algo.exploration_noise_end_fraction=0.5", "exponent is 0 \\(white\\)"),
     ],
 )
 def test_bad_overrides_name_the_field(override, message):
@@ -134,6 +136,22 @@ def test_coloured_noise_needs_the_numpy_sampler(other):
     assert "set algo.exploration_noise_exponent=0 too" in str(refused.value)  # says what to do
     white = apply_overrides(fast, ["algo.exploration_noise_exponent=0", other])
     assert white.algo.exploration_noise_exponent == 0
+
+
+def test_coloured_noise_may_end_part_way():
+    """fast's pink noise may give way to white for the run's end; 1, the default, never does."""
+    assert preset("fast").algo.exploration_noise_end_fraction == 1.0
+    half = apply_overrides(preset("fast"), ["algo.exploration_noise_end_fraction=0.5"])
+    assert half.algo.exploration_noise_end_fraction == 0.5 and half.algo.exploration_noise_exponent == 1.0
+    at_once = apply_overrides(preset("fast"), ["algo.exploration_noise_end_fraction=0"])
+    assert at_once.algo.exploration_noise_end_fraction == 0
+
+
+@pytest.mark.parametrize("value", [True, "0.5", float("nan"), 1.5, -0.25])
+def test_the_end_of_coloured_noise_is_a_share_up_to_one(value):
+    config = apply_overrides(preset("fast"), [])
+    with pytest.raises(ValueError, match=re.escape("exploration_noise_end_fraction must lie in [0, 1]")):
+        replace(config, algo=replace(config.algo, exploration_noise_end_fraction=value))
 
 
 SHARES = [

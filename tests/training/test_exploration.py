@@ -180,3 +180,27 @@ def test_coloured_noise_is_one_sequence_per_episode(tmp_path):
     white.set_random_seed(11)
     noise = np.array([white._exploration_noise((2,)) for _ in range(steps)])
     assert max(abs(_lag_one_correlation(row)) for row in noise.T) < 0.3
+
+
+def test_coloured_noise_ends_at_the_end_step(tmp_path):
+    """From exploration_noise_end_step on, a new episode samples white noise, fresh draws from the
+    same generator; an episode begun before it keeps its sequence to its end."""
+    model = _model(tmp_path, exploration_noise_exponent=1.0)
+    steps = model.noise_sequence_steps
+    one = {k: v[0] for k, v in _observations(model, 1, seed=6).items()}
+    actor = model._current_numpy_actor()
+    model.set_random_seed(13)
+    model._episode_num = 0
+    model.exploration_noise_end_step = model.num_timesteps + 1
+    first = np.array([model.predict(one, deterministic=False)[0] for _ in range(3)])
+    pink = powerlaw_psd_gaussian(1.0, (2, steps), random_state=np.random.default_rng(13))
+    np.testing.assert_allclose(first, [actor.sample(one, pink[:, k]) for k in range(3)], atol=1e-6)
+    model.num_timesteps = model.exploration_noise_end_step  # the episode goes on past the end step
+    later = model.predict(one, deterministic=False)[0]
+    np.testing.assert_allclose(later, actor.sample(one, pink[:, 3]), atol=1e-6)
+
+    model.set_random_seed(13)
+    model._episode_num = 1  # the first episode begun at the end step
+    white = np.array([model.predict(one, deterministic=False)[0] for _ in range(steps)])
+    draws = np.random.default_rng(13).standard_normal((steps, 2), dtype=np.float32)
+    np.testing.assert_allclose(white, [actor.sample(one, draw) for draw in draws], atol=1e-6)

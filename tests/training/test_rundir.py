@@ -78,3 +78,16 @@ def test_a_resumed_run_may_change_its_share_of_greedy_episodes(tmp_path):
     assert load_run_config(tmp_path) == new
     kept = resume(config=new, overrides=["validation.keep_policies=true"])
     assert kept.validation.keep_policies and load_run_config(tmp_path) == kept
+
+
+def test_a_resumed_run_may_end_its_coloured_noise(tmp_path):
+    """Where pink noise ends acts on the episodes still to come, so a resume may set it; the
+    colour itself stays refused, and a refusal leaves config.json as it was."""
+    pink = replace(ANNEALED, algo=replace(ANNEALED.algo, exploration_noise_exponent=1.0))
+    write_json(tmp_path / CONFIG, pink)
+    resume = functools.partial(resume_config, tmp_path, step=300, total_timesteps=None)
+    new = resume(config=pink, overrides=["algo.exploration_noise_end_fraction=0.5"])
+    assert new.algo.exploration_noise_end_fraction == 0.5 and load_run_config(tmp_path) == new
+    with pytest.raises(ValueError, match="can change only"):
+        resume(config=new, overrides=["algo.exploration_noise_exponent=2"])
+    assert load_run_config(tmp_path) == new

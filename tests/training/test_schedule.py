@@ -2,12 +2,14 @@
 greedy episodes' start step."""
 
 import pickle
+from dataclasses import replace
 
 import pytest
 
 from dasmr.training.config import AlgoConfig
 from dasmr.training.schedule import (
     LinearAnneal,
+    exploration_noise_end_step,
     greedy_episode_start_step,
     learning_rate_schedule,
     step_size_at,
@@ -45,3 +47,10 @@ def test_greedy_episodes_start_at_their_share_of_the_run():
     half = AlgoConfig(total_timesteps=500_000, greedy_episode_start_fraction=0.5)
     assert greedy_episode_start_step(half) == 250_000
     assert greedy_episode_start_step(AlgoConfig(total_timesteps=7, greedy_episode_start_fraction=0.5)) == 4
+
+
+def test_coloured_noise_ends_at_its_share_of_the_run():
+    assert exploration_noise_end_step(AlgoConfig(exploration_noise_exponent=1.0)) is None  # never
+    pink = AlgoConfig(total_timesteps=500_000, exploration_noise_exponent=1.0)
+    assert exploration_noise_end_step(replace(pink, exploration_noise_end_fraction=0.5)) == 250_000
+    assert exploration_noise_end_step(replace(pink, exploration_noise_end_fraction=0.0)) == 0

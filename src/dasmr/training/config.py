@@ -109,6 +109,12 @@ class AlgoConfig:
     --exponent``: median farthest reach of an 800-step episode 0.37 m white, 1.16 m at 0.5,
     2.14 m pink, 3.09 m red). Needs ``numpy_exploration`` and no ``exploration_hold_steps``.
     1 in the ``fast`` preset (session 27, docs/training.md rows 85-88), 0 in the others."""
+    exploration_noise_end_fraction: float = 1.0
+    """[share of ``total_timesteps``, 0 to 1] Where the coloured noise ends: episodes that start
+    at or after this step sample white noise (a fresh draw per step), those before keep their
+    sequence to their end. 1: coloured throughout. Why: the slow noise that gets a run to take off
+    may blur the precise driving that its second half refines. Only with
+    ``exploration_noise_exponent`` > 0; a resumed run may change it (``--set``)."""
     numpy_exploration: bool = True
     """Draw the stochastic exploration actions from a numpy copy of the actor: the squashed
     Gaussian SBX samples, from a numpy generator, about 0.4 ms per environment step cheaper on a
@@ -278,6 +284,13 @@ def validate(config: RunConfig) -> None:
     beta = a.exploration_noise_exponent
     if not (math.isfinite(beta) and beta >= 0):
         raise ValueError(f"algo.exploration_noise_exponent must be >= 0 (0: white noise), got {beta}")
+    end = a.exploration_noise_end_fraction
+    _require_share("algo.exploration_noise_end_fraction", end, "share of the run; 1: never", one_allowed=True)
+    if end < 1 and beta == 0:
+        raise ValueError(
+            "algo.exploration_noise_end_fraction ends coloured noise, but algo.exploration_noise_exponent "
+            "is 0 (white): set the exponent (1: pink) or leave the end fraction at 1"
+        )
     if beta > 0 and (a.exploration_hold_steps > 1 or not a.numpy_exploration):
         raise ValueError(
             "algo.exploration_noise_exponent colours the numpy sampler's noise: it needs "
@@ -331,10 +344,17 @@ def _validate_validation(config: RunConfig) -> None:
         )
 
 
-def _require_share(name: str, value: object, meaning: str = "a share of the run; 0: its start") -> None:
-    """``value`` is a share (by default of the run's total steps): a number in [0, 1)."""
-    if isinstance(value, bool) or not isinstance(value, int | float) or not 0 <= value < 1:
-        raise ValueError(f"{name} must lie in [0, 1) ({meaning}), got {value!r}")
+def _require_share(
+    name: str, value: object, meaning: str = "a share of the run; 0: its start", *, one_allowed: bool = False
+) -> None:
+    """``value`` is a share (by default of the run's total steps): a number in [0, 1), or in
+    [0, 1] where ``one_allowed``."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        inside = False
+    else:
+        inside = 0 <= value <= 1 if one_allowed else 0 <= value < 1
+    if not inside:
+        raise ValueError(f"{name} must lie in [0, {'1]' if one_allowed else '1)'} ({meaning}), got {value!r}")
 
 
 def _require_auto_or_number(name: str, value: str, *, initial_value_allowed: bool) -> None:

@@ -95,7 +95,8 @@ class NumpyExploration:
     episode draws, at its first sampled action, one (1/f)^exponent Gaussian sequence of
     ``noise_sequence_steps`` steps per action dimension (unit variance), and its k-th sampled
     action takes the sequence's k-th value (with several envs, a new sequence starts whenever any
-    of them ends an episode)."""
+    of them ends an episode). Episodes that start at or after ``exploration_noise_end_step``
+    sample white noise instead."""
 
     numpy_exploration: bool = True
     """Sample exploration actions in numpy; set per run from ``algo.numpy_exploration``."""
@@ -115,6 +116,10 @@ class NumpyExploration:
     noise_sequence_steps: int = 800
     """Length of each episode's coloured sequence [steps]: the env's step limit, set per run from
     ``env.max_episode_steps`` (saved with the model)."""
+    exploration_noise_end_step: int | None = None
+    """Environment step from which episodes sample white noise although the exponent colours it
+    (an episode that starts before it keeps its sequence to its end); set by ``train()`` from
+    ``algo.exploration_noise_end_fraction``, never saved. None: coloured throughout."""
     # Provided by the SB3 algorithm class this is mixed into.
     policy: Any
     action_space: Any
@@ -130,9 +135,10 @@ class NumpyExploration:
     """The episode number the last greedy draw was made for, and its outcome."""
     _warmup_action: tuple[np.ndarray, np.ndarray] | None = None
     """The warm-up action being held, as SB3's ``_sample_action`` returned it."""
-    _noise_sequence: tuple[int, np.ndarray, int] | None = None
+    _noise_sequence: tuple[int, np.ndarray | None, int] | None = None
     """The episode number the coloured sequence was drawn for, the sequence (action shape plus
-    time) and how many of its values were used."""
+    time; None for an episode from ``exploration_noise_end_step`` on, which samples white) and how
+    many of its values were used."""
     _UNSAVED = (
         "_numpy_actor",
         "_numpy_actor_source",
@@ -142,6 +148,7 @@ class NumpyExploration:
         "_greedy_rng",
         "_greedy_episode",
         "_warmup_action",
+        "exploration_noise_end_step",
         "_noise_sequence",
     )
 
@@ -170,10 +177,16 @@ class NumpyExploration:
             return self._numpy_rng.standard_normal(shape, dtype=np.float32)
         episode = self._episode_num
         if self._noise_sequence is None or self._noise_sequence[0] != episode:
-            beta, size = self.exploration_noise_exponent, (*shape, self.noise_sequence_steps)
-            sequence = powerlaw_psd_gaussian(beta, size, random_state=self._numpy_rng)
+            end = self.exploration_noise_end_step
+            if end is not None and self.num_timesteps >= end:
+                sequence = None  # decided once per episode, so no episode mixes the two
+            else:
+                beta, size = self.exploration_noise_exponent, (*shape, self.noise_sequence_steps)
+                sequence = powerlaw_psd_gaussian(beta, size, random_state=self._numpy_rng)
             self._noise_sequence = (episode, sequence, 0)
         _, sequence, used = self._noise_sequence
+        if sequence is None:
+            return self._numpy_rng.standard_normal(shape, dtype=np.float32)
         # Past the sequence's end (only if an episode outlasts it) the sequence starts over.
         self._noise_sequence = (episode, sequence, used + 1)
         return sequence[..., used % self.noise_sequence_steps]

@@ -64,11 +64,13 @@ RESUME_SETTINGS = (
     "algo.learning_rate_anneal_start_fraction",
     "algo.greedy_episode_share",
     "algo.greedy_episode_start_fraction",
+    "algo.exploration_noise_end_fraction",
     "validation.keep_policies",
 )
 """The config fields a resumed run may change (``dasmr train --resume RUN --set ...``): the
-learning-rate schedule, the share of greedy episodes and where they begin, and whether validated
-actors are kept, which act on the steps still to come only. Anything else would make the checkpoint's buffer,
+learning-rate schedule, the share of greedy episodes and where they begin, where coloured
+exploration noise ends, and whether validated actors are kept, which act on the steps still to
+come only. Anything else would make the checkpoint's buffer,
 networks or counters those of another run."""
 
 
@@ -102,7 +104,8 @@ def resume_config(
         if name not in RESUME_SETTINGS:
             raise ValueError(
                 f"--set {item!r}: a resumed run can change only {', '.join(RESUME_SETTINGS)} "
-                "(the learning-rate schedule, the share of greedy episodes); start a new run to change "
+                "(the learning-rate schedule, the greedy episodes, the end of coloured noise, kept actors); "
+                "start a new run to change "
                 "anything else"
             )
     new = config

@@ -1,5 +1,6 @@
 """What a run's config schedules by environment step: the learning rate (a constant rate, as in
-Table I, or a linear anneal) and where greedy training episodes begin.
+Table I, or a linear anneal), where greedy training episodes begin and where coloured exploration
+noise ends.
 
 Pure Python on the config, so that run-directory code (the resume checks in
 :mod:`dasmr.training.rundir`) can read a run's step size without importing JAX or SBX."""
@@ -55,3 +56,12 @@ def greedy_episode_start_step(algo: AlgoConfig) -> int:
     ``greedy_episode_start_fraction`` of the run's ``total_timesteps`` (the new total after
     ``--total-steps``)."""
     return round(algo.greedy_episode_start_fraction * algo.total_timesteps)
+
+
+def exploration_noise_end_step(algo: AlgoConfig) -> int | None:
+    """The environment step from which training episodes sample white noise although
+    ``exploration_noise_exponent`` colours it: ``exploration_noise_end_fraction`` of the run's
+    ``total_timesteps``; None where the noise is coloured throughout (fraction 1)."""
+    if algo.exploration_noise_end_fraction >= 1.0:
+        return None
+    return round(algo.exploration_noise_end_fraction * algo.total_timesteps)

@@ -31,7 +31,11 @@ from dasmr.training.rundir import (
     load_run_config,
     resume_config,
 )
-from dasmr.training.schedule import greedy_episode_start_step, learning_rate_schedule
+from dasmr.training.schedule import (
+    exploration_noise_end_step,
+    greedy_episode_start_step,
+    learning_rate_schedule,
+)
 
 GOAL_SLOT = (2, 4)
 """Where X_d sits in the env's 16-number observation (see DASMRGoalEnv's observation table)."""
@@ -120,8 +124,8 @@ def train(
     continues from the newest complete checkpoint, with step counter, replay buffer and the
     progress CSV continuing where the checkpoint left them. With ``total_timesteps`` a resumed
     run (finished or not) trains on to that many steps; ``overrides`` (``section.field=value``)
-    may change its learning-rate schedule and its share of greedy episodes
-    (:data:`~dasmr.training.rundir.RESUME_SETTINGS`); config.json records both.
+    may change its learning-rate schedule, its share of greedy episodes and where coloured noise
+    ends (:data:`~dasmr.training.rundir.RESUME_SETTINGS`); config.json records both.
     """
     # 1. The run directory and the resolved config.
     run_dir = Path(run_dir)
@@ -174,6 +178,7 @@ def train(
     # From the config, not the checkpoint: a resumed run may have changed them.
     model.greedy_episode_share = config.algo.greedy_episode_share
     model.greedy_episode_start_step = greedy_episode_start_step(config.algo)
+    model.exploration_noise_end_step = exploration_noise_end_step(config.algo)
 
     # 4. Callbacks: episode log, checkpoints, validation (of the actor and, if asked, its moving
     # average, restored with the checkpoint), progress bar, clean stop on Ctrl-C.
