@@ -206,6 +206,7 @@ def _best_argument(parser: argparse.ArgumentParser) -> None:
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
     from dasmr.training.presets import PRESETS
+    from dasmr.training.rundir import RESUME_SETTINGS
 
     parser = argparse.ArgumentParser(prog="dasmr", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -218,9 +219,8 @@ def build_parser() -> argparse.ArgumentParser:
         default=[],
         metavar="SECTION.FIELD=VALUE",
         help="override a config field, e.g. --set algo.total_timesteps=50000 "
-        "--set networks.critic_units=[512,512] (repeatable); with --resume only the learning-rate "
-        "schedule (algo.learning_rate_final, algo.learning_rate_anneal_start_fraction), "
-        "algo.greedy_episode_share, algo.greedy_episode_start_fraction and validation.keep_policies",
+        "--set networks.critic_units=[512,512] (repeatable); with --resume only "
+        f"{', '.join(RESUME_SETTINGS)}",
     )
     t.add_argument("--run-dir", help="where the run goes (default: runs/<preset>-s<seed>)")
     t.add_argument("--resume", metavar="RUN_DIR", help="continue a run from its newest checkpoint")
