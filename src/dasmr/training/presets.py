@@ -80,7 +80,10 @@ def fast() -> RunConfig:
       with pink noise seed 6's kept actor tested at 80 / 77 % (29 / 25 % without, row 75) and
       seed 10's at 88 / 96 %, while the strong seeds 5 and 8 gave up a little (91 / 95 % and
       91 / 94 % against 98 / 98 % and 96 / 100 %): on seeds 6, 5 and 8 the mean rose from
-      74.3 / 74.3 % to 87.3 / 88.7 %, no collisions on any of the four (rows 85-88).
+      74.3 / 74.3 % to 87.3 / 88.7 %, no collisions on any of the four (rows 85-88). Over the
+      five seeds 9, 7, 5, 8, 6 the kept actors average 84.2 / 87.8 % against 77.2 / 79.4 %,
+      though 4.0 / 2.5 points lower on the four seeds that took off under white noise too
+      (rows 89-90).
     """
     return RunConfig(
         algo=AlgoConfig(
