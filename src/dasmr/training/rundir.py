@@ -70,8 +70,8 @@ RESUME_SETTINGS = (
 """The config fields a resumed run may change (``dasmr train --resume RUN --set ...``): the
 learning-rate schedule, the share of greedy episodes and where they begin, where coloured
 exploration noise ends, and whether validated actors are kept, which act on the steps still to
-come only. Anything else would make the checkpoint's buffer,
-networks or counters those of another run."""
+come only. Anything else would make the checkpoint's buffer, networks or counters those of
+another run."""
 
 
 def export_metadata(config: RunConfig, run_dir: Path) -> dict[str, object]:
@@ -105,8 +105,7 @@ def resume_config(
             raise ValueError(
                 f"--set {item!r}: a resumed run can change only {', '.join(RESUME_SETTINGS)} "
                 "(the learning-rate schedule, the greedy episodes, the end of coloured noise, kept actors); "
-                "start a new run to change "
-                "anything else"
+                "start a new run to change anything else"
             )
     new = config
     if total_timesteps is not None:
