@@ -103,8 +103,7 @@ def resume_config(
     for name, item in names.items():
         if name not in RESUME_SETTINGS:
             raise ValueError(
-                f"--set {item!r}: a resumed run can change only {', '.join(RESUME_SETTINGS)} "
-                "(the learning-rate schedule, the greedy episodes, the end of coloured noise, kept actors); "
+                f"--set {item!r}: a resumed run can change only {', '.join(RESUME_SETTINGS)}; "
                 "start a new run to change anything else"
             )
     new = config
