@@ -132,6 +132,8 @@ def test_render_writes_a_gif(smoke_run, tmp_path):
         (["render", "--goal", "0", "1"], "exactly one of RUN_DIR"),
         (["evaluate", "{run}", "--pretrained", "--stochastic"], "deterministic only"),
         (["plot", "curves", "{run}", "--labels", "a,b"], "2 labels for 1 configuration(s)"),
+        (["fork", "{run}", "{missing}", "--step", "7"], "not at 7: pass one of those to --step"),
+        (["fork", "{run}", "{run}"], "fork into a new directory"),
     ],
 )
 def test_bad_input_gets_a_clear_error(smoke_run, tmp_path, capsys, args, message):
@@ -139,6 +141,17 @@ def test_bad_input_gets_a_clear_error(smoke_run, tmp_path, capsys, args, message
     names = {"missing": str(tmp_path / "nope"), "run": str(smoke_run), "empty": str(tmp_path / "empty.csv")}
     assert main([a.format(**names) for a in args]) == 2
     assert message in capsys.readouterr().err
+
+
+def test_fork_tells_how_to_continue_the_fork(smoke_run, tmp_path, capsys):
+    from dasmr.training.rundir import RESUME_SETTINGS
+
+    dest = tmp_path / "fork"
+    assert main(["fork", str(smoke_run), str(dest)]) == 0
+    out = capsys.readouterr().out
+    assert f"forked {smoke_run} at step 600 into {dest}" in out
+    assert f"dasmr train --resume {dest}" in out and ", ".join(RESUME_SETTINGS) in out
+    assert (dest / "checkpoints" / "step_000000600" / "meta.json").is_file()
 
 
 def test_incomplete_run_directory(tmp_path, smoke_run, capsys):

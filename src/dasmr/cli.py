@@ -45,6 +45,20 @@ def _train(args: argparse.Namespace) -> int:
     return 0 if result.finished else 130
 
 
+def _fork(args: argparse.Namespace) -> int:
+    from dasmr.training.fork import fork_run
+    from dasmr.training.rundir import RESUME_SETTINGS
+
+    result = fork_run(Path(args.run), Path(args.dest), args.step)
+    best = "with its best model" if result.has_best_model else "without a best model (none validated by then)"
+    print(f"forked {args.run} at step {result.step} into {result.run_dir}, {best}")
+    print(
+        f"continue it with: dasmr train --resume {result.run_dir} [--set SETTING=VALUE ...] "
+        f"(settings: {', '.join(RESUME_SETTINGS)})"
+    )
+    return 0
+
+
 def _exported(args: argparse.Namespace) -> list[Candidate]:
     """The --policy files and, with --pretrained, the shipped policy, as evaluation candidates."""
     from dasmr.evaluation.campaign import candidate_from_export
@@ -233,6 +247,16 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--force", action="store_true", help="delete an existing run directory first")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     t.set_defaults(func=_train)
+
+    f = sub.add_parser(
+        "fork", help="a new run directory that continues a run from one of its checkpoints (ablations)"
+    )
+    f.add_argument("run", metavar="RUN_DIR")
+    f.add_argument("dest", metavar="NEW_RUN_DIR", help="the fork (must not exist)")
+    f.add_argument(
+        "--step", type=int, metavar="N", help="the step of a kept checkpoint (default: the newest)"
+    )
+    f.set_defaults(func=_fork)
 
     e = sub.add_parser("evaluate", help="evaluate runs on seen/unseen goals (the paper's Table II)")
     e.add_argument("runs", nargs="*", metavar="RUN_DIR")
