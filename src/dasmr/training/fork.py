@@ -21,9 +21,8 @@ from dasmr.training.rundir import CONFIG, VERSIONS, load_run_config
 from dasmr.training.validation_log import (
     BEST_META,
     BEST_MODEL,
-    CURRENT,
-    FIELDS,
     VALIDATION_CSV,
+    ValidationLog,
     read_validation_rows,
 )
 
@@ -92,10 +91,11 @@ def _copy_state(source: Path, work: Path, checkpoint: Checkpoint) -> bool:
     for name in (CONFIG, VERSIONS):
         shutil.copy2(source / name, work / name)
     shutil.copytree(checkpoint.path, work / CHECKPOINTS / checkpoint.path.name)
-    for name, fields, restval in ((CSV_NAME, CSV_FIELDS, ""), (VALIDATION_CSV, FIELDS, CURRENT)):
+    for name in (CSV_NAME, VALIDATION_CSV):
         if (source / name).is_file():
             shutil.copy2(source / name, work / name)
-            drop_rows_after(work / name, fields, step, restval)
+    drop_rows_after(work / CSV_NAME, CSV_FIELDS, step)
+    ValidationLog(work).restore(step)  # as a resume does, with its handling of old CSV layouts
     for row in read_validation_rows(work / VALIDATION_CSV):
         kept = kept_policy_path(source, row.steps, row.actor)
         if kept.is_file():
