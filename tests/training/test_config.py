@@ -121,6 +121,8 @@ def test_overrides_are_typed():
         ('algo.exploration_noise_exponent="pink"', "exploration_noise_exponent must be a number"),
         ("algo.exploration_noise_end_fraction=1.5", re.escape("end_fraction must lie in [0, 1]")),
         ("algo.exploration_noise_end_fraction=0.5", "exponent is 0 \\(white\\)"),
+        ('algo.target_entropy_late="low"', "target_entropy_late must be a number"),
+        ("algo.target_entropy_late=true", "target_entropy_late must be a number"),
     ],
 )
 def test_bad_overrides_name_the_field(override, message):
@@ -147,6 +149,13 @@ def test_coloured_noise_may_end_part_way():
     assert at_once.algo.exploration_noise_end_fraction == 0
 
 
+def test_a_late_entropy_target_needs_a_learned_coefficient():
+    late = apply_overrides(preset("fast"), ["algo.target_entropy_late=-4"])
+    assert late.algo.target_entropy_late == -4 and late.algo.target_entropy_late_start_fraction == 0.5
+    with pytest.raises(ValueError, match=re.escape("algo.ent_coef is fixed (0.05): set algo.ent_coef=auto")):
+        apply_overrides(preset("fast"), ['algo.ent_coef="0.05"', "algo.target_entropy_late=-4"])
+
+
 @pytest.mark.parametrize("value", [True, "0.5", float("nan"), 1.5, -0.25])
 def test_the_end_of_coloured_noise_is_a_share_up_to_one(value):
     config = apply_overrides(preset("fast"), [])
@@ -159,6 +168,7 @@ SHARES = [
     "validation.average_start_fraction",
     "algo.greedy_episode_share",
     "algo.greedy_episode_start_fraction",
+    "algo.target_entropy_late_start_fraction",
 ]
 
 

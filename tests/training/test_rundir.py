@@ -91,3 +91,15 @@ def test_a_resumed_run_may_end_its_coloured_noise(tmp_path):
     with pytest.raises(ValueError, match="can change only"):
         resume(config=new, overrides=["algo.exploration_noise_exponent=2"])
     assert load_run_config(tmp_path) == new
+
+
+def test_a_resumed_run_may_lower_its_late_entropy_target(tmp_path):
+    """The late entropy target acts on the update phases still to come, so a fork continued from
+    a checkpoint may set it; the target the model was built with stays refused."""
+    write_json(tmp_path / CONFIG, ANNEALED)
+    resume = functools.partial(resume_config, tmp_path, step=300, total_timesteps=None)
+    new = resume(config=ANNEALED, overrides=["algo.target_entropy_late=-4"])
+    assert new.algo.target_entropy_late == -4 and load_run_config(tmp_path) == new
+    with pytest.raises(ValueError, match="can change only"):
+        resume(config=new, overrides=['algo.target_entropy="-4"'])
+    assert load_run_config(tmp_path) == new

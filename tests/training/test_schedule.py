@@ -13,6 +13,7 @@ from dasmr.training.schedule import (
     greedy_episode_start_step,
     learning_rate_schedule,
     step_size_at,
+    target_entropy_late_step,
 )
 
 LATE = AlgoConfig(total_timesteps=500, learning_rate_final=3e-5, learning_rate_anneal_start_fraction=0.8)
@@ -54,3 +55,10 @@ def test_coloured_noise_ends_at_its_share_of_the_run():
     pink = AlgoConfig(total_timesteps=500_000, exploration_noise_exponent=1.0)
     assert exploration_noise_end_step(replace(pink, exploration_noise_end_fraction=0.5)) == 250_000
     assert exploration_noise_end_step(replace(pink, exploration_noise_end_fraction=0.0)) == 0
+
+
+def test_the_late_entropy_target_starts_at_its_share_of_the_run():
+    assert target_entropy_late_step(AlgoConfig(total_timesteps=500_000)) is None  # no late target
+    late = AlgoConfig(total_timesteps=500_000, target_entropy_late=-4.0)
+    assert target_entropy_late_step(late) == 250_000
+    assert target_entropy_late_step(replace(late, target_entropy_late_start_fraction=0.8)) == 400_000

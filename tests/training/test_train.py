@@ -281,6 +281,35 @@ def test_target_entropy_reaches_the_model(tmp_path, setting, expected):
     assert model.target_entropy == pytest.approx(expected)  # "auto": minus the 2 action dimensions
 
 
+def test_a_late_entropy_target_steers_the_coefficient_from_its_step(tmp_path, monkeypatch):
+    """Update phases before the late step keep SBX's target (-2), those from it on use the late
+    one, and the coefficient learned then falls below that of the same run without it (the two
+    are identical up to the step). The saved model keeps its own target."""
+    from sbx import CrossQ
+
+    targets: list[tuple[int, float]] = []
+    sbx_train = CrossQ.train
+
+    def recording(self, gradient_steps, batch_size):
+        targets.append((self.num_timesteps, float(self.target_entropy)))
+        sbx_train(self, gradient_steps, batch_size)
+
+    monkeypatch.setattr(CrossQ, "train", recording)
+    coefficients = {}
+    for name, late in (("plain", []), ("late", ["algo.target_entropy_late=-8"])):
+        targets.clear()
+        train(apply_overrides(smoke(), late), tmp_path / name, progress=False)
+        model = load_run_model(tmp_path / name)
+        assert model.target_entropy == pytest.approx(-2.0)
+        coefficients[name] = float(model.ent_coef_state.apply_fn({"params": model.ent_coef_state.params}))
+        if late:
+            assert targets and all(t == (-8.0 if step >= 300 else -2.0) for step, t in targets)
+            assert {t for _, t in targets} == {-2.0, -8.0}
+        else:
+            assert {t for _, t in targets} == {-2.0}
+    assert coefficients["late"] < coefficients["plain"]
+
+
 def _step_sizes(model) -> tuple[float, float]:
     return tuple(
         float(state.opt_state.hyperparams["learning_rate"])

@@ -32,12 +32,46 @@ def _injectable_adam() -> dict[str, Any]:
     }
 
 
-class ExploringCrossQ(NumpyExploration, CrossQ):
-    """SBX's CrossQ drawing its exploration actions in numpy (:class:`NumpyExploration`)."""
+class LateEntropyTarget:
+    """Mixin for SBX's SAC and CrossQ: from ``target_entropy_late_step`` on, every update phase
+    steers the learned entropy coefficient to ``target_entropy_late`` instead of the target the
+    model was built with. SBX passes ``self.target_entropy`` to its jitted update as a traced
+    value, so switching it costs no recompile. Both attributes are set by ``train()`` from the
+    config and never saved: the model keeps its own target, and a model loaded elsewhere trains
+    with that one."""
+
+    target_entropy_late: float | None = None
+    """[nats] The late target; None: the model's own ``target_entropy`` throughout."""
+    target_entropy_late_step: int | None = None
+    """Environment step from which updates use ``target_entropy_late``."""
+    _LATE_ENTROPY_UNSAVED = ("target_entropy_late", "target_entropy_late_step")
+    # Provided by the SB3 algorithm class this is mixed into.
+    num_timesteps: int
+    target_entropy: float
+
+    def train(self, gradient_steps: int, batch_size: int) -> None:
+        """SBX's update phase, with the entropy target that applies at this step."""
+        target = self.target_entropy
+        late, start = self.target_entropy_late, self.target_entropy_late_step
+        if late is not None and start is not None and self.num_timesteps >= start:
+            self.target_entropy = late
+        try:
+            super().train(gradient_steps, batch_size)  # type: ignore[misc]
+        finally:
+            self.target_entropy = target  # what the model saves stays its own
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), *self._LATE_ENTROPY_UNSAVED]  # type: ignore[misc]
 
 
-class ExploringSAC(NumpyExploration, SAC):
-    """SBX's SAC drawing its exploration actions in numpy (:class:`NumpyExploration`)."""
+class ExploringCrossQ(NumpyExploration, LateEntropyTarget, CrossQ):
+    """SBX's CrossQ drawing its exploration actions in numpy (:class:`NumpyExploration`), with a
+    late entropy target (:class:`LateEntropyTarget`)."""
+
+
+class ExploringSAC(NumpyExploration, LateEntropyTarget, SAC):
+    """SBX's SAC drawing its exploration actions in numpy (:class:`NumpyExploration`), with a
+    late entropy target (:class:`LateEntropyTarget`)."""
 
 
 TRAINING_ALGORITHMS: dict[str, type[OffPolicyAlgorithm]] = {"crossq": ExploringCrossQ, "sac": ExploringSAC}

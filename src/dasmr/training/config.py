@@ -138,6 +138,17 @@ class AlgoConfig:
     """Entropy the learned coefficient steers the stochastic actor to [nats]: "auto" is SBX's
     -(action dimensions) = -2, or a number as text ("-6"); lower means less exploration noise, so
     the behaviour the critics learn from is closer to the deterministic actor that is evaluated."""
+    target_entropy_late: float | None = None
+    """[nats] The entropy target from ``target_entropy_late_start_fraction`` of the run on, in
+    place of ``target_entropy``; null: ``target_entropy`` throughout. Why: in the second half of
+    a `fast` run the learned coefficient climbs (0.02 to 0.06, rows 94-95 of docs/training.md),
+    holding the stochastic actor noisier than it would be, while what is evaluated is its
+    deterministic mode; a lower late target ("-4") lets it sharpen once the run has taken off,
+    where a lower target from the start held some seeds' take-off back (rows 19-24). Needs a
+    learned ``ent_coef``; a resumed run may change it (``--set``)."""
+    target_entropy_late_start_fraction: float = 0.5
+    """[share of ``total_timesteps``, 0 to 1) Where ``target_entropy_late`` takes over: the
+    first update phase at or after this step uses it."""
     seed: int = 9527
     """Seed of the algorithm and of the env's goal sequence (the paper's training seed)."""
 
@@ -301,6 +312,16 @@ def validate(config: RunConfig) -> None:
         raise ValueError(f"algo.batch_size ({a.batch_size}) exceeds algo.buffer_size ({a.buffer_size})")
     _require_auto_or_number("algo.ent_coef", a.ent_coef, initial_value_allowed=True)
     _require_auto_or_number("algo.target_entropy", a.target_entropy, initial_value_allowed=False)
+    _require_share("algo.target_entropy_late_start_fraction", a.target_entropy_late_start_fraction)
+    late = a.target_entropy_late
+    if late is not None:
+        if isinstance(late, bool) or not isinstance(late, int | float) or not math.isfinite(late):
+            raise ValueError(f"algo.target_entropy_late must be a number [nats] or null, got {late!r}")
+        if not a.ent_coef.startswith("auto"):
+            raise ValueError(
+                f"algo.target_entropy_late steers a learned entropy coefficient, but algo.ent_coef is "
+                f"fixed ({a.ent_coef}): set algo.ent_coef=auto or leave algo.target_entropy_late null"
+            )
     episode = config.env.max_episode_steps
     if config.her.enabled and a.learning_starts <= episode:
         raise ValueError(

@@ -65,13 +65,15 @@ RESUME_SETTINGS = (
     "algo.greedy_episode_share",
     "algo.greedy_episode_start_fraction",
     "algo.exploration_noise_end_fraction",
+    "algo.target_entropy_late",
+    "algo.target_entropy_late_start_fraction",
     "validation.keep_policies",
 )
 """The config fields a resumed run may change (``dasmr train --resume RUN --set ...``): the
 learning-rate schedule, the share of greedy episodes and where they begin, where coloured
-exploration noise ends, and whether validated actors are kept, which act on the steps still to
-come only. Anything else would make the checkpoint's buffer, networks or counters those of
-another run."""
+exploration noise ends, the late entropy target and where it begins, and whether validated
+actors are kept, which act on the steps still to come only. Anything else would make the
+checkpoint's buffer, networks or counters those of another run."""
 
 
 def export_metadata(config: RunConfig, run_dir: Path) -> dict[str, object]:

@@ -1,6 +1,6 @@
 """What a run's config schedules by environment step: the learning rate (a constant rate, as in
 Table I, or a linear anneal), where greedy training episodes begin and where coloured exploration
-noise ends.
+noise ends, and where the late entropy target takes over.
 
 Pure Python on the config, so that run-directory code (the resume checks in
 :mod:`dasmr.training.rundir`) can read a run's step size without importing JAX or SBX."""
@@ -65,3 +65,12 @@ def exploration_noise_end_step(algo: AlgoConfig) -> int | None:
     if algo.exploration_noise_end_fraction >= 1.0:
         return None
     return round(algo.exploration_noise_end_fraction * algo.total_timesteps)
+
+
+def target_entropy_late_step(algo: AlgoConfig) -> int | None:
+    """The environment step from which updates steer the entropy coefficient to
+    ``target_entropy_late``: ``target_entropy_late_start_fraction`` of the run's
+    ``total_timesteps``; None where ``target_entropy`` holds throughout."""
+    if algo.target_entropy_late is None:
+        return None
+    return round(algo.target_entropy_late_start_fraction * algo.total_timesteps)

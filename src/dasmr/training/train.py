@@ -35,6 +35,7 @@ from dasmr.training.schedule import (
     exploration_noise_end_step,
     greedy_episode_start_step,
     learning_rate_schedule,
+    target_entropy_late_step,
 )
 
 GOAL_SLOT = (2, 4)
@@ -124,8 +125,9 @@ def train(
     continues from the newest complete checkpoint, with step counter, replay buffer and the
     progress CSV continuing where the checkpoint left them. With ``total_timesteps`` a resumed
     run (finished or not) trains on to that many steps; ``overrides`` (``section.field=value``)
-    may change its learning-rate schedule, its share of greedy episodes and where coloured noise
-    ends (:data:`~dasmr.training.rundir.RESUME_SETTINGS`); config.json records both.
+    may change its learning-rate schedule, its share of greedy episodes, where coloured noise
+    ends and its late entropy target (:data:`~dasmr.training.rundir.RESUME_SETTINGS`);
+    config.json records both.
     """
     # 1. The run directory and the resolved config.
     run_dir = Path(run_dir)
@@ -179,6 +181,8 @@ def train(
     model.greedy_episode_share = config.algo.greedy_episode_share
     model.greedy_episode_start_step = greedy_episode_start_step(config.algo)
     model.exploration_noise_end_step = exploration_noise_end_step(config.algo)
+    model.target_entropy_late = config.algo.target_entropy_late
+    model.target_entropy_late_step = target_entropy_late_step(config.algo)
 
     # 4. Callbacks: episode log, checkpoints, validation (of the actor and, if asked, its moving
     # average, restored with the checkpoint), progress bar, clean stop on Ctrl-C.
