@@ -145,7 +145,9 @@ class AlgoConfig:
     holding the stochastic actor noisier than it would be, while what is evaluated is its
     deterministic mode; a lower late target ("-4") lets it sharpen once the run has taken off,
     where a lower target from the start held some seeds' take-off back (rows 19-24). Needs a
-    learned ``ent_coef``; a resumed run may change it (``--set``)."""
+    learned ``ent_coef``; a resumed run may change it (``--set``). -4 from 250k on three seeds
+    (session 30, rows 99-101): kept actors 0.7 / 1.0 points above -2, inside the noise; off in
+    every preset."""
     target_entropy_late_start_fraction: float = 0.5
     """[share of ``total_timesteps``, 0 to 1) Where ``target_entropy_late`` takes over: the
     first update phase at or after this step uses it."""
