@@ -91,6 +91,7 @@ def export_policy(
         action_low=np.asarray(model.action_space.low, np.float32),
         action_high=np.asarray(model.action_space.high, np.float32),
         metadata=metadata,
+        input_features=getattr(model.policy.actor, "input_features", None),
     )
 
 

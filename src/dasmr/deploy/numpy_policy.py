@@ -2,8 +2,10 @@
 
 An export is one ``.npz`` file holding the layers ``W_0, b_0, W_1, b_1, ...`` (ReLU between
 them, tanh after the last), the observation keys in the order the network concatenates them with
-their sizes, and the action bounds. Batch normalisation (CrossQ) is already folded into the
-weights with its running statistics, i.e. in inference mode.
+their sizes, the action bounds and any fixed input features (``networks.goal_frame_features``,
+:mod:`dasmr.deploy.input_features`) appended to the concatenated observation before the first
+layer. Batch normalisation (CrossQ) is already folded into the weights with its running
+statistics, i.e. in inference mode.
 """
 
 from __future__ import annotations
@@ -14,12 +16,15 @@ from pathlib import Path
 
 import numpy as np
 
+from dasmr.deploy.input_features import GOAL_FRAME, N_FEATURES, GoalFrameLayout, goal_frame_features
+
 FORMAT = "dasmr-policy-v1"
 
 
 @dataclass(frozen=True)
 class NumpyPolicy:
-    """A deterministic policy: tanh(MLP(concat(obs[k] for k in keys))) scaled to the action box."""
+    """A deterministic policy: tanh(MLP(concat(obs[k] for k in keys))) scaled to the action box
+    (with ``input_features``, the MLP reads the concatenation with those features appended)."""
 
     weights: tuple[np.ndarray, ...]
     biases: tuple[np.ndarray, ...]
@@ -30,12 +35,24 @@ class NumpyPolicy:
     metadata: dict[str, object]
     """Provenance (algorithm, network sizes, training run) and the env config the policy was
     trained for, as JSON-ready data."""
+    input_features: str | None = None
+    """Fixed features the network computes from its input: ``"goal_frame"`` or None."""
 
     def __post_init__(self) -> None:
         if len(self.weights) != len(self.biases) or not self.weights:
             raise ValueError("a policy needs one bias per weight matrix, and at least one layer")
-        if self.weights[0].shape[0] != sum(self.observation_sizes):
+        if self.input_features not in (None, GOAL_FRAME):
+            raise ValueError(
+                f"unknown input features {self.input_features!r}: this dasmr reads {GOAL_FRAME!r}"
+            )
+        extra = N_FEATURES if self.input_features == GOAL_FRAME else 0
+        if self.weights[0].shape[0] != sum(self.observation_sizes) + extra:
             raise ValueError("first layer does not match the observation size")
+
+    @property
+    def layout(self) -> GoalFrameLayout:
+        """Where the goal-frame features read the concatenated observation."""
+        return GoalFrameLayout.from_keys(self.observation_keys, self.observation_sizes)
 
     def features(self, observation: dict[str, np.ndarray]) -> tuple[np.ndarray, bool]:
         """The last hidden layer's activations, shape (n, units), for one observation or a batch,
@@ -44,6 +61,8 @@ class NumpyPolicy:
         x = np.concatenate(
             [p.reshape(-1, size) for p, size in zip(parts, self.observation_sizes, strict=True)], axis=1
         )
+        if self.input_features == GOAL_FRAME:
+            x = goal_frame_features(x, self.layout, np)
         for w, b in zip(self.weights[:-1], self.biases[:-1], strict=True):
             x = np.maximum(x @ w + b, 0.0)
         return x, parts[0].ndim == 1
@@ -74,6 +93,7 @@ class NumpyPolicy:
             "layers": len(self.weights),
             "observation_keys": list(self.observation_keys),
             "observation_sizes": list(self.observation_sizes),
+            "input_features": self.input_features,
             "metadata": self.metadata,
         }
         np.savez_compressed(
@@ -105,6 +125,7 @@ class NumpyPolicy:
                     action_low=data["action_low"].astype(np.float32),
                     action_high=data["action_high"].astype(np.float32),
                     metadata=header["metadata"],
+                    input_features=header.get("input_features"),
                 )
         except (KeyError, ValueError, OSError) as err:
             raise ValueError(f"{path} is not a readable dasmr policy export: {err}") from err

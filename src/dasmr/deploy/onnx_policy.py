@@ -8,13 +8,61 @@ import numpy as np
 import onnx
 from onnx import TensorProto, helper, numpy_helper
 
+from dasmr.deploy.input_features import GOAL_FRAME, GoalFrameLayout
 from dasmr.deploy.numpy_policy import NumpyPolicy
 
 OPSET = 17
 
 
+def _goal_frame_nodes(layout: GoalFrameLayout, source: str, target: str) -> tuple[list, list]:
+    """Nodes (and constants) appending :func:`~dasmr.deploy.input_features.goal_frame_features`
+    to the (batch, inputs) tensor ``source`` as ``target``, operation for operation."""
+    nodes, constants = [], []
+
+    def column(name: str, index: int) -> str:
+        constants.append(numpy_helper.from_array(np.array([index], np.int64), f"{name}_index"))
+        nodes.append(helper.make_node("Gather", [source, f"{name}_index"], [name], axis=1))
+        return name
+
+    def op(kind: str, inputs: list[str], name: str) -> str:
+        nodes.append(helper.make_node(kind, inputs, [name]))
+        return name
+
+    heading = column("gf_heading", layout.heading)
+    cos, sin = op("Cos", [heading], "gf_cos"), op("Sin", [heading], "gf_sin")
+    x_c, y_c = column("gf_xc", layout.position), column("gf_yc", layout.position + 1)
+
+    def robot_frame(prefix: str, first: int) -> tuple[str, str]:
+        dx = op("Sub", [column(f"{prefix}_x", first), x_c], f"{prefix}_dx")
+        dy = op("Sub", [column(f"{prefix}_y", first + 1), y_c], f"{prefix}_dy")
+        ahead = op(
+            "Add",
+            [op("Mul", [cos, dx], f"{prefix}_cdx"), op("Mul", [sin, dy], f"{prefix}_sdy")],
+            f"{prefix}_ahead",
+        )
+        left = op(
+            "Sub",
+            [op("Mul", [cos, dy], f"{prefix}_cdy"), op("Mul", [sin, dx], f"{prefix}_sdx")],
+            f"{prefix}_left",
+        )
+        return ahead, left
+
+    goal_ahead, goal_left = robot_frame("gf_goal", layout.goal)
+    obstacle_ahead, obstacle_left = robot_frame("gf_obstacle", layout.obstacle)
+    squares = op(
+        "Add",
+        [op("Mul", [goal_ahead, goal_ahead], "gf_a2"), op("Mul", [goal_left, goal_left], "gf_l2")],
+        "gf_d2",
+    )
+    distance = op("Sqrt", [squares], "gf_distance")
+    parts = [source, cos, sin, goal_ahead, goal_left, distance, obstacle_ahead, obstacle_left]
+    nodes.append(helper.make_node("Concat", parts, [target], axis=1))
+    return nodes, constants
+
+
 def to_onnx(policy: NumpyPolicy) -> onnx.ModelProto:
-    """Build the ONNX model: Concat -> (MatMul, Add, Relu)* -> MatMul, Add -> Tanh -> scale."""
+    """Build the ONNX model: Concat [-> goal-frame features] -> (MatMul, Add, Relu)* -> MatMul,
+    Add -> Tanh -> scale."""
     inputs = [
         helper.make_tensor_value_info(k, TensorProto.FLOAT, ["batch", size])
         for k, size in zip(policy.observation_keys, policy.observation_sizes, strict=True)
@@ -22,6 +70,10 @@ def to_onnx(policy: NumpyPolicy) -> onnx.ModelProto:
     nodes = [helper.make_node("Concat", list(policy.observation_keys), ["x0"], axis=1)]
     initializers = []
     current = "x0"
+    if policy.input_features == GOAL_FRAME:
+        feature_nodes, initializers = _goal_frame_nodes(policy.layout, current, "x0_features")
+        nodes += feature_nodes
+        current = "x0_features"
     for i, (w, b) in enumerate(zip(policy.weights, policy.biases, strict=True)):
         initializers += [numpy_helper.from_array(w, f"W_{i}"), numpy_helper.from_array(b, f"b_{i}")]
         nodes += [

@@ -27,6 +27,12 @@ class NetworkConfig:
     """Units of each actor hidden layer (Table I: 2 layers of 256)."""
     critic_units: tuple[int, ...] = (1024, 1024)
     """Units of each critic hidden layer (Table I: 2 layers of 1024)."""
+    goal_frame_features: bool = False
+    """Let the actor and the critics append seven fixed features to their input, computed from
+    the state itself: cos/sin of the heading, the goal and the obstacle in the robot's frame and
+    the goal distance (:mod:`dasmr.deploy.input_features`). The state, the reward and the action
+    stay the paper's; the networks gain no weights but those of the seven extra inputs. Off: the
+    paper's plain MLPs on the state."""
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,7 @@ from dasmr.training.checkpoint import latest_checkpoint
 from dasmr.training.config import RunConfig, auto_or_number
 from dasmr.training.her_buffer import SafetyHerReplayBuffer
 from dasmr.training.monitor import CSV_NAME, EpisodeLog
+from dasmr.training.networks import goal_frame_policy_kwargs
 from dasmr.training.rundir import (
     FINAL_MODEL,
     TENSORBOARD,
@@ -83,6 +84,11 @@ def build_model(config: RunConfig, env: Monitor, tensorboard_dir: Path) -> OffPo
         "policy_kwargs": {
             "net_arch": {"pi": list(config.networks.actor_units), "qf": list(config.networks.critic_units)},
             **lr.get("policy_kwargs", {}),
+            **(
+                goal_frame_policy_kwargs(a.algorithm, env.observation_space)
+                if config.networks.goal_frame_features
+                else {}
+            ),
         },
         "seed": a.seed,
         "tensorboard_log": str(tensorboard_dir),
