@@ -50,12 +50,18 @@ def test_fast_keeps_the_papers_task_reward_and_method():
     assert f.algo.exploration_noise_exponent == 1.0  # pink exploration noise ...
     assert p.algo.exploration_noise_exponent == 0.0  # ... where the paper's is white
     assert f.networks.actor_units == p.networks.actor_units
+    assert f.networks.goal_frame_features  # goal-frame input features ...
+    assert not p.networks.goal_frame_features  # ... where the paper's networks read the state alone
 
 
 def test_baseline_fast_is_the_baseline_on_the_fast_budget():
     bf, b, f = preset("baseline-fast"), preset("baseline"), preset("fast")
     assert bf.env == b.env and bf.her == b.her and bf.algo.algorithm == "sac"
-    assert bf.networks == f.networks and bf.algo.total_timesteps == f.algo.total_timesteps
+    assert (
+        bf.networks.critic_units == f.networks.critic_units
+        and bf.algo.total_timesteps == f.algo.total_timesteps
+    )
+    assert bf.networks.goal_frame_features == b.networks.goal_frame_features  # the baseline's plain networks
     assert bf.algo.learning_rate_final is None  # SAC's constant step size, as the baseline's
     assert bf.algo.greedy_episode_share == 0.0  # and SAC's sampled actions throughout
     assert bf.algo.exploration_noise_exponent == 0.0  # with SAC's white noise

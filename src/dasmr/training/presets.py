@@ -84,6 +84,12 @@ def fast() -> RunConfig:
       five seeds 9, 7, 5, 8, 6 the kept actors average 84.2 / 87.8 % against 77.2 / 79.4 %,
       though 4.0 / 2.5 points lower on the four seeds that took off under white noise too
       (rows 89-90).
+    * goal-frame input features (``networks.goal_frame_features``): actor and critics append the
+      goal and the obstacle in the robot's frame, the goal distance and cos/sin of the heading,
+      computed from the state, to their input. On seeds 9527 and 9 the kept actors tested at
+      92 / 98 % and 95 / 97 % (SPL 0.84 / 0.91 and 0.83 / 0.88) against 79 / 88 % and 71 / 84 %
+      without (rows 102-103 against 91 and 89), and validated at 92-94 % at every validation
+      from 425k on, where the runs without swung between 40 and 80 %.
     """
     return RunConfig(
         algo=AlgoConfig(
@@ -99,7 +105,7 @@ def fast() -> RunConfig:
             exploration_noise_exponent=1.0,
         ),
         her=HerConfig(relabelled_success_terminates=True),
-        networks=NetworkConfig(critic_units=(256, 256)),
+        networks=NetworkConfig(critic_units=(256, 256), goal_frame_features=True),
         validation=ValidationConfig(average_decay=0.9998, average_start_fraction=0.5),
     )
 
@@ -126,13 +132,14 @@ def smoke() -> RunConfig:
 
 
 def baseline_fast() -> RunConfig:
-    """The standard-DRL baseline on the ``fast`` preset's budget: its steps and networks."""
+    """The standard-DRL baseline on the ``fast`` preset's budget: its steps and network widths
+    (the paper's plain networks, without ``fast``'s goal-frame input features)."""
     base, budget = baseline(), fast()
     return replace(
         base,
         # The budget, not fast's tuning: the baseline keeps SAC's constant step size.
         algo=replace(base.algo, total_timesteps=budget.algo.total_timesteps),
-        networks=budget.networks,
+        networks=replace(budget.networks, goal_frame_features=False),
     )
 
 
