@@ -32,7 +32,9 @@ class NetworkConfig:
     the state itself: cos/sin of the heading, the goal and the obstacle in the robot's frame and
     the goal distance (:mod:`dasmr.deploy.input_features`). The state, the reward and the action
     stay the paper's; the networks gain no weights but those of the seven extra inputs. Off: the
-    paper's plain MLPs on the state."""
+    paper's plain MLPs on the state. On in ``fast`` since session 31 (rows 102-103 of
+    docs/training.md: kept actors 92 / 98 % and 95 / 97 % on seeds 9527 and 9, against 79 / 88 %
+    and 71 / 84 % without)."""
 
 
 @dataclass(frozen=True)
