@@ -2,6 +2,9 @@
 
     python benchmarks/presets.py [--presets fast paper baseline] [--steps 2000] [--rounds 3]
 
+An entry may carry overrides after a "+" each, as ``--set`` takes them, to time a preset against a
+variant of itself: ``--presets fast fast+networks.goal_frame_features=false``.
+
 For each preset it builds the run's real model, learns past learning_starts (buffer fill and JIT
 compilation), then times ``--rounds`` stretches of ``--steps`` environment steps, cycling through
 the presets so that every preset sees the same machine load. Prints the median steps/s per preset,
@@ -20,6 +23,7 @@ from pathlib import Path
 
 import jax
 
+from dasmr.training.config import apply_overrides
 from dasmr.training.presets import preset
 from dasmr.training.train import build_model, make_env
 
@@ -37,7 +41,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         models = {}
         for name in args.presets:
-            config = preset(name)
+            base, *overrides = name.split("+")
+            config = apply_overrides(preset(base), overrides)
             model = build_model(config, make_env(config.env), Path(tmp) / name)
             model.learn(total_timesteps=config.algo.learning_starts + 2 * config.algo.train_freq)
             models[name] = (config, model)
