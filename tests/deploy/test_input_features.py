@@ -7,6 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from dasmr.deploy import input_features
 from dasmr.deploy.export import export_policy
 from dasmr.deploy.input_features import N_FEATURES, GoalFrameLayout, goal_frame_features
 from dasmr.deploy.numpy_policy import NumpyPolicy
@@ -26,6 +27,17 @@ def flat_input(position, heading, goal, obstacle) -> np.ndarray:
     state = np.zeros(16, np.float32)
     state[0:2], state[4], state[14:16] = position, heading, obstacle
     return np.concatenate([position, goal, state]).astype(np.float32)[None, :]
+
+
+def test_state_columns_are_the_envs():
+    # The deployed policy must not import the env (PyBullet), so the columns are constants there.
+    from dasmr.envs import OBSERVATION_LABELS
+
+    assert OBSERVATION_LABELS[input_features._HEADING_INDEX] == "theta_c [rad]"
+    assert OBSERVATION_LABELS[input_features._OBSTACLE_INDEX : input_features._OBSTACLE_INDEX + 2] == (
+        "x_o [m]",
+        "y_o [m]",
+    )
 
 
 def test_layout_follows_the_key_order():

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -49,9 +50,10 @@ class NumpyPolicy:
         if self.weights[0].shape[0] != sum(self.observation_sizes) + extra:
             raise ValueError("first layer does not match the observation size")
 
-    @property
+    @cached_property
     def layout(self) -> GoalFrameLayout:
-        """Where the goal-frame features read the concatenated observation."""
+        """Where the goal-frame features read the concatenated observation (computed once: the
+        exploration sampler reads it at every environment step)."""
         return GoalFrameLayout.from_keys(self.observation_keys, self.observation_sizes)
 
     def features(self, observation: dict[str, np.ndarray]) -> tuple[np.ndarray, bool]:
