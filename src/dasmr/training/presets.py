@@ -86,10 +86,11 @@ def fast() -> RunConfig:
       (rows 89-90).
     * goal-frame input features (``networks.goal_frame_features``): actor and critics append the
       goal and the obstacle in the robot's frame, the goal distance and cos/sin of the heading,
-      computed from the state, to their input. On seeds 9527 and 9 the kept actors tested at
-      92 / 98 % and 95 / 97 % (SPL 0.84 / 0.91 and 0.83 / 0.88) against 79 / 88 % and 71 / 84 %
-      without (rows 102-103 against 91 and 89), and validated at 92-94 % at every validation
-      from 425k on, where the runs without swung between 40 and 80 %.
+      computed from the state, to their input. On seeds 9527, 9, 7 and 6 the kept actors tested
+      at 92 / 98, 95 / 97, 94 / 98 and 80 / 85 % (mean 90.25 / 94.5 %, SPL 0.81 / 0.87) against
+      79 / 88, 71 / 84, 88 / 89 and 80 / 77 % without (rows 102-105 against 91, 89, 90, 85). The
+      three strong seeds validated at 92-94 % from 425k on, where the runs without swung between
+      40 and 80 %. Seed 7, run as the main job alone on both cores, trained in 48.1 min (row 104).
     """
     return RunConfig(
         algo=AlgoConfig(
