@@ -38,7 +38,8 @@ def test_fast_keeps_the_papers_task_reward_and_method():
     assert f.algo.algorithm == "crossq" and f.her.enabled and f.her.n_sampled_goal == 16
     assert f.algo.gradient_steps / f.algo.train_freq == 0.5  # half an update per env step
     assert f.algo.policy_delay == 1  # ... and an actor update at each of them
-    assert f.validation.every_steps > 0  # the best validated actor is kept
+    assert f.validation.every_steps == 50_000  # the best validated actor is kept ...
+    assert f.validation.start_fraction == 0.5  # ... validated in the run's second half
     assert f.validation.average_decay == 0.9998  # ... or its moving average, if that validates better
     assert f.validation.average_start_fraction == 0.5  # ... in the run's second half
     assert p.validation.average_decay is None  # the paper's preset validates its actor alone
@@ -172,6 +173,7 @@ def test_the_end_of_coloured_noise_is_a_share_up_to_one(value):
 SHARES = [
     "algo.learning_rate_anneal_start_fraction",
     "validation.average_start_fraction",
+    "validation.start_fraction",
     "algo.greedy_episode_share",
     "algo.greedy_episode_start_fraction",
     "algo.target_entropy_late_start_fraction",

@@ -143,6 +143,27 @@ def test_validation_is_due_once_per_window_of_steps():
     assert not validation_due(10**6, 0, 0)  # 0 turns validation off
 
 
+def test_a_late_start_skips_the_early_windows_and_changes_nothing_else(tmp_path):
+    """From ``start_fraction`` of the run on, the rows are those of a run validating throughout:
+    the same windows and actors, the same metrics; the final model is the same."""
+    throughout = apply_overrides(smoke(), ["algo.total_timesteps=900"])
+    late = apply_overrides(throughout, ["validation.start_fraction=0.5"])
+    runs = {
+        "all": train(throughout, tmp_path / "all", progress=False),
+        "late": train(late, tmp_path / "late", progress=False),
+    }
+    rows = {
+        k: [replace(r, wall_time_s=0.0) for r in read_validation_rows(run.run_dir / VALIDATION_CSV)]
+        for k, run in runs.items()
+    }
+    assert [r.steps // 300 for r in rows["all"]] == [1, 2, 3]
+    # the window from 300 begins before 450, so is skipped; the one from 600 is not
+    assert rows["late"] == rows["all"][1:]
+    ma, mb = (load_run_model(run.run_dir) for run in runs.values())
+    for obs in observations(10, seed=7):
+        assert np.array_equal(ma.predict(obs, deterministic=True)[0], mb.predict(obs, deterministic=True)[0])
+
+
 def test_resumed_run_validates_on_the_same_grid(tmp_path):
     run_dir = tmp_path / "run"
     train(apply_overrides(smoke(), ["algo.total_timesteps=450"]), run_dir, progress=False)

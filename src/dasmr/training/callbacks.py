@@ -133,7 +133,8 @@ class Checkpointer(BaseCallback):
 
 
 class Validator(BaseCallback):
-    """Validates the deterministic actor every ``config.every_steps`` steps, and on demand.
+    """Validates the deterministic actor every ``config.every_steps`` steps (from
+    ``config.start_fraction`` of the run on), and on demand.
 
     It exports the actor (the numpy MLP that ``dasmr evaluate`` rolls out too), drives it to the
     validation goals through the evaluation's one rollout loop, logs the row and saves the model as
@@ -178,6 +179,10 @@ class Validator(BaseCallback):
         """The first step whose validation rolls out the average too; set from the run's total
         when training starts (0, every validation, for a validator used outside training)."""
         self.every = config.every_steps
+        self.start_fraction = config.start_fraction
+        self.validate_from = 0.0
+        """Windows of ``every`` steps that begin before this step are not validated; set from the
+        run's total when training starts, as :attr:`average_from` is."""
         self.in_background = config.in_background
         self.keep_policies = config.keep_policies
         self.goals = unseen_goals(env_config, config.episodes, config.goal_seed)
@@ -200,14 +205,22 @@ class Validator(BaseCallback):
         self.last_step = rows[-1].steps if rows else 0
         # SB3 hands callbacks the run's whole total (a resume's remaining steps plus those done),
         # so a resume with a new total moves the start with it.
-        self.average_from = self.average_start_fraction * int(self.locals["total_timesteps"])
+        total = int(self.locals["total_timesteps"])
+        self.validate_from = self.start_fraction * total
+        self.average_from = self.average_start_fraction * total
 
     def _on_rollout_start(self) -> None:
         if self.average is not None:
             self.average.update(self.model)
         if self._pending is not None and self._pending[0].ready():
             self.wait()
-        if validation_due(self.model.num_timesteps, self.last_step, self.every):
+        step = self.model.num_timesteps
+        # A window is validated if it begins at or after the start: the same grid as a run
+        # validating throughout, resumed or not.
+        if (
+            validation_due(step, self.last_step, self.every)
+            and step // self.every * self.every >= self.validate_from
+        ):
             self.validate()
 
     def _on_step(self) -> bool:

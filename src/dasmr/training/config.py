@@ -194,6 +194,12 @@ class ValidationConfig:
     every_steps: int = 25_000
     """Validate once in every window of this many environment steps (at its first rollout: 25k,
     50k, ..., also across a resume) and at the end; 0 turns validation off."""
+    start_fraction: float = 0.0
+    """Validate only the windows that begin at or after this share of ``algo.total_timesteps``
+    (0.5: those of the run's second half, and the end); 0 validates throughout. The kept actors
+    of the ``fast`` runs all came from 375k-475k of 500k, while the first half's validations,
+    whose failing episodes run to the step limit, were the worker's longest (docs/training.md,
+    row 107). A resume with a new total moves the start with it."""
     episodes: int = 50
     """Validation goals, one episode each, the same goals every time."""
     goal_seed: int = VALIDATION_SEED
@@ -367,6 +373,7 @@ def _validate_validation(config: RunConfig) -> None:
         raise ValueError(
             f"validation.average_decay must be a number in (0, 1), e.g. 0.9998, or null (off), got {decay!r}"
         )
+    _require_share("validation.start_fraction", v.start_fraction)
     _require_share("validation.average_start_fraction", v.average_start_fraction)
     if decay is not None and v.every_steps == 0:
         raise ValueError(

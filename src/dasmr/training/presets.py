@@ -91,6 +91,11 @@ def fast() -> RunConfig:
       79 / 88, 71 / 84, 88 / 89 and 80 / 77 % without (rows 102-105 against 91, 89, 90, 85). The
       three strong seeds validated at 92-94 % from 425k on, where the runs without swung between
       40 and 80 %. Seed 7, run as the main job alone on both cores, trained in 48.1 min (row 104).
+    * validation every 50k steps in the run's second half only (``validation.every_steps``,
+      ``validation.start_fraction``; training unchanged): the four seeds' kept actors all came
+      from 375k-475k, while the validation worker, which slows training by about half its own
+      time, spent 46 % of its 568k steps on the first half's passes (row 107). Six windows of
+      both actors instead of 20 of the current actor and 11 of the average: 29 % of the steps.
     """
     return RunConfig(
         algo=AlgoConfig(
@@ -107,7 +112,9 @@ def fast() -> RunConfig:
         ),
         her=HerConfig(relabelled_success_terminates=True),
         networks=NetworkConfig(critic_units=(256, 256), goal_frame_features=True),
-        validation=ValidationConfig(average_decay=0.9998, average_start_fraction=0.5),
+        validation=ValidationConfig(
+            every_steps=50_000, start_fraction=0.5, average_decay=0.9998, average_start_fraction=0.5
+        ),
     )
 
 
