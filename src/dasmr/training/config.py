@@ -199,7 +199,7 @@ class ValidationConfig:
     (0.5: those of the run's second half, and the end); 0 validates throughout. The kept actors
     of the ``fast`` runs all came from 375k-475k of 500k, while the first half's validations,
     whose failing episodes run to the step limit, were the worker's longest (docs/training.md,
-    row 107). A resume with a new total moves the start with it."""
+    rows 104 and 107). A resume with a new total moves the start with it."""
     episodes: int = 50
     """Validation goals, one episode each, the same goals every time."""
     goal_seed: int = VALIDATION_SEED

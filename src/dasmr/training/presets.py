@@ -94,8 +94,10 @@ def fast() -> RunConfig:
     * validation every 50k steps in the run's second half only (``validation.every_steps``,
       ``validation.start_fraction``; training unchanged): the four seeds' kept actors all came
       from 375k-475k, while the validation worker, which slows training by about half its own
-      time, spent 46 % of its 568k steps on the first half's passes (row 107). Six windows of
-      both actors instead of 20 of the current actor and 11 of the average: 29 % of the steps.
+      time, spent 46 % of its 557k steps on the first half's passes (seed 7, row 104;
+      ``benchmarks/validation_schedule.py``). Six windows of both actors instead of 20 of the
+      current actor and 11 of the average: 30 % of the steps. On seeds 9527, 7 and 6 the actors
+      kept so test at 93 / 96, 94 / 99 and 87 / 92 % (92 / 98, 94 / 98, 80 / 85 % before).
     """
     return RunConfig(
         algo=AlgoConfig(
