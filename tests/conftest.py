@@ -1,6 +1,9 @@
 """Shared fixtures."""
 
+import gc
+
 import gymnasium as gym
+import jax
 import numpy as np
 import pytest
 
@@ -10,6 +13,17 @@ from dasmr.sim import SceneConfig
 
 FAR_OBSTACLE = EnvConfig(scene=SceneConfig(obstacle_xy_m=(3.5, -3.5)))
 """The paper's task with the obstacle moved out of the way, for driving tests."""
+
+
+@pytest.fixture(autouse=True)
+def _release_compiled_functions():
+    """Drop JAX's compiled functions after each test. Every training compiles its own, about
+    1,300 memory mappings a smoke run, and one pytest process trains dozens: past the kernel's
+    vm.max_map_count (65,530) XLA's next compilation crashes with a segmentation fault (seen in
+    session 33's clean-clone CI). Cleared, the process stays near 800 mappings."""
+    yield
+    gc.collect()
+    jax.clear_caches()
 
 
 @pytest.fixture(scope="session")
