@@ -96,8 +96,9 @@ def fast() -> RunConfig:
       from 375k-475k, while the validation worker, which slows training by about half its own
       time, spent 46 % of its 557k steps on the first half's passes (seed 7, row 104;
       ``benchmarks/validation_schedule.py``). Six windows of both actors instead of 20 of the
-      current actor and 11 of the average: 30 % of the steps. On seeds 9527, 7 and 6 the actors
-      kept so test at 93 / 96, 94 / 99 and 87 / 92 % (92 / 98, 94 / 98, 80 / 85 % before).
+      current actor and 11 of the average: 30 % of the steps. On seeds 9527, 7, 6 and 9 the
+      actors kept so test at 93 / 96, 94 / 99, 87 / 92 and 94 / 98 % (mean 92.0 / 96.25 %;
+      92 / 98, 94 / 98, 80 / 85, 95 / 97 % before: 90.25 / 94.5 %; rows 107-108).
     """
     return RunConfig(
         algo=AlgoConfig(
