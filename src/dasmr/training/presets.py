@@ -98,7 +98,9 @@ def fast() -> RunConfig:
       ``benchmarks/validation_schedule.py``). Six windows of both actors instead of 20 of the
       current actor and 11 of the average: 30 % of the steps. On seeds 9527, 7, 6 and 9 the
       actors kept so test at 93 / 96, 94 / 99, 87 / 92 and 94 / 98 % (mean 92.0 / 96.25 %;
-      92 / 98, 94 / 98, 80 / 85, 95 / 97 % before: 90.25 / 94.5 %; rows 107-108).
+      92 / 98, 94 / 98, 80 / 85, 95 / 97 % before: 90.25 / 94.5 %; rows 107-108). Timed alone as
+      the main job (seed 9527, row 109): 50.1 min, of which the first 250k steps, validating
+      nothing, ran at 174 steps/s: the schedule cannot bring 500k steps under 47.9 min there.
     """
     return RunConfig(
         algo=AlgoConfig(
