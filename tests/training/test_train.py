@@ -8,6 +8,7 @@ import pickle
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -45,6 +46,17 @@ def test_smoke_run_writes_everything(smoke_run):
         rows = list(csv.DictReader(handle))
     assert [int(r["episodes"]) for r in rows] == list(range(1, len(rows) + 1))
     assert int(rows[-1]["steps"]) == 600
+
+
+def test_train_leaves_no_tensorboard_writer_running(tmp_path):
+    from tensorboard.summary.writer.event_file_writer import _AsyncWriterThread
+
+    def writers() -> set[threading.Thread]:
+        return {t for t in threading.enumerate() if isinstance(t, _AsyncWriterThread) and t.is_alive()}
+
+    before = writers()
+    train(smoke(), tmp_path / "run", progress=False)
+    assert writers() <= before
 
 
 def test_saved_model_reloads_without_buffer_and_predicts_identically(smoke_run):

@@ -237,6 +237,9 @@ def train(
                 model.save(tmp)
                 os.replace(tmp, run_dir / FINAL_MODEL)
             validator.wait()
+            # SB3 leaves learn()'s logger open: without this its TensorBoard writer thread keeps
+            # running in whatever process called train().
+            model.logger.close()
     finally:
         validator.close()
     env.close()
