@@ -38,6 +38,7 @@ def test_fast_keeps_the_papers_task_reward_and_method():
     assert f.algo.algorithm == "crossq" and f.her.enabled and f.her.n_sampled_goal == 16
     assert f.algo.gradient_steps / f.algo.train_freq == 0.5  # half an update per env step
     assert f.algo.policy_delay == 1  # ... and an actor update at each of them
+    assert f.algo.batch_size == p.algo.batch_size // 2 == 128  # ... on half the paper's batch
     assert f.validation.every_steps == 50_000  # the best validated actor is kept ...
     assert f.validation.start_fraction == 0.5  # ... validated in the run's second half
     assert f.validation.average_decay == 0.9998  # ... or its moving average, if that validates better

@@ -34,7 +34,8 @@ def paper() -> RunConfig:
 
 
 def fast() -> RunConfig:
-    """The paper's method on a 2-core CPU budget: 500,000 steps at half an update per step.
+    """The paper's method on a 2-core CPU budget: 500,000 steps at half an update per step, on
+    batches of 128.
 
     Changes to :func:`paper`, each measured in docs/training.md's lever study:
 
@@ -101,6 +102,13 @@ def fast() -> RunConfig:
       92 / 98, 94 / 98, 80 / 85, 95 / 97 % before: 90.25 / 94.5 %; rows 107-108). Timed alone as
       the main job (seed 9527, row 109): 50.1 min, of which the first 250k steps, validating
       nothing, ran at 174 steps/s: the schedule cannot bring 500k steps under 47.9 min there.
+    * batches of 128 transitions instead of 256 (``algo.batch_size``): at this width the batch,
+      not the networks, sets an update's cost, and halving it makes a step 1.39x cheaper
+      (``benchmarks/presets.py``). Timed alone as the main job, seeds 9527 and 7 trained in
+      40.3 and 42.3 min (rows 111-112) against 50.1 and 48.1 min for batch 256 (rows 109, 104).
+      On seeds 9527, 7 and 6 the kept actors test at 91 / 95, 93 / 93 and 91 / 91 % (mean
+      91.7 / 93.0 %) against 93 / 96, 94 / 99 and 87 / 92 % with batch 256 (91.3 / 95.7 %;
+      rows 111-113).
     """
     return RunConfig(
         algo=AlgoConfig(
@@ -108,6 +116,7 @@ def fast() -> RunConfig:
             gamma=0.995,
             train_freq=16,
             gradient_steps=8,
+            batch_size=128,
             policy_delay=1,
             learning_rate_final=3e-5,
             learning_rate_anneal_start_fraction=0.8,
