@@ -108,7 +108,8 @@ def fast() -> RunConfig:
       40.3 and 42.3 min (rows 111-112) against 50.1 and 48.1 min for batch 256 (rows 109, 104).
       On seeds 9527, 7 and 6 the kept actors test at 91 / 95, 93 / 93 and 91 / 91 % (mean
       91.7 / 93.0 %) against 93 / 96, 94 / 99 and 87 / 92 % with batch 256 (91.3 / 95.7 %;
-      rows 111-113).
+      rows 111-113); seed 9 at 95 / 99 % against 94 / 98 % (row 114): over the four seeds
+      92.5 / 94.5 % against 92.0 / 96.25 %.
     """
     return RunConfig(
         algo=AlgoConfig(
