@@ -94,7 +94,7 @@ def main() -> None:
     def env_steps(actor: GaussianNumpyActor) -> None:
         nonlocal obs
         for _ in range(a.train_freq):
-            noise = rng.standard_normal(2).astype(np.float32)
+            noise = rng.standard_normal(env.action_space.shape).astype(np.float32)
             obs, _, terminated, truncated, _ = env.step(actor.sample(obs, noise))
             if terminated or truncated:
                 obs, _ = env.reset()
