@@ -1,0 +1,78 @@
+"""Where the failures lie: success by the goal's distance to the obstacle, over saved episodes.
+
+    python benchmarks/failure_bands.py GOAL_SET_DIR [GOAL_SET_DIR ...] [--edges 0.6 0.8 1.2]
+
+Each GOAL_SET_DIR is a folder ``dasmr evaluate`` wrote (``.../eval/LABEL/seen``, ``.../unseen``);
+give several (seeds, goal sets) to pool them. Goals are sorted into bands of their distance to
+the obstacle centre, from the goal exclusion radius (the nearest a reachable goal can be) through
+``--edges`` [m] to infinity. Prints one row per band: goals, failures and failure rate, and how
+the failures ended, by the metrics ``dasmr evaluate`` counts: collision, no progress (never came
+0.1 m closer than the start), other (stopped short, stalled or timed out elsewhere). Reads saved
+episodes only; runs no simulator.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import math
+from pathlib import Path
+
+import numpy as np
+
+from dasmr.evaluation.evaluate import load_goal_set
+from dasmr.evaluation.metrics import no_progress, succeeded
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("folders", nargs="+", type=Path, help="goal-set folders written by dasmr evaluate")
+    parser.add_argument("--edges", nargs="+", type=float, default=[0.6, 0.8, 1.2], help="band edges [m]")
+    args = parser.parse_args()
+    if sorted(args.edges) != args.edges:
+        parser.error(f"--edges must increase, got {args.edges}")
+
+    rows: list[tuple[float, bool, str]] = []
+    exclusion_m = 0.0
+    for folder in args.folders:
+        episodes, config = load_goal_set(folder)
+        exclusion_m = config.goal_exclusion_radius_m
+        ox, oy = config.scene.obstacle_xy_m
+        for e in episodes:
+            gap = math.hypot(float(e.goal[0]) - ox, float(e.goal[1]) - oy)
+            ok = succeeded(e)
+            if ok:
+                kind = ""
+            elif e.collision.any():
+                kind = "collision"
+            elif no_progress(e):
+                kind = "no progress"
+            else:
+                kind = "other"
+            rows.append((gap, ok, kind))
+
+    if args.edges[0] <= exclusion_m:
+        parser.error(
+            f"--edges must lie beyond the goal exclusion radius {exclusion_m:.3f} m, got {args.edges}"
+        )
+    gaps = np.array([r[0] for r in rows])
+    edges = [exclusion_m, *args.edges, math.inf]
+    print(f"{len(rows)} episodes from {len(args.folders)} goal sets; exclusion radius {exclusion_m:.3f} m")
+    print("| goal to obstacle centre [m] | goals | failures | failure % | collision | no progress | other |")
+    print("|---|---|---|---|---|---|---|")
+    for low, high in itertools.pairwise(edges):
+        inside = [r for r, g in zip(rows, gaps, strict=True) if low <= g < high]
+        failed = [r for r in inside if not r[1]]
+        kinds = [sum(r[2] == k for r in failed) for k in ("collision", "no progress", "other")]
+        rate = 100.0 * len(failed) / len(inside) if inside else float("nan")
+        label = f"{low:.2f}-{high:.2f}" if math.isfinite(high) else f">= {low:.2f}"
+        counts = " | ".join(str(k) for k in kinds)
+        print(f"| {label} | {len(inside)} | {len(failed)} | {rate:.1f} | {counts} |")
+    total_failed = sum(not r[1] for r in rows)
+    print(f"| all | {len(rows)} | {total_failed} | {100.0 * total_failed / len(rows):.1f} | | | |")
+
+
+if __name__ == "__main__":
+    main()
