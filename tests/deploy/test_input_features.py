@@ -1,4 +1,5 @@
-"""Goal-frame input features: their geometry, and networks using them export exactly."""
+"""Goal-frame input features (and the obstacle distances after them): their geometry, and networks
+using them export exactly."""
 
 import math
 
@@ -9,7 +10,13 @@ import pytest
 
 from dasmr.deploy import input_features
 from dasmr.deploy.export import export_policy
-from dasmr.deploy.input_features import N_FEATURES, GoalFrameLayout, goal_frame_features
+from dasmr.deploy.input_features import (
+    FEATURE_COUNTS,
+    N_FEATURES,
+    GoalFrameLayout,
+    append_features,
+    goal_frame_features,
+)
 from dasmr.deploy.numpy_policy import NumpyPolicy
 from dasmr.deploy.onnx_policy import OnnxPolicy, save_onnx
 from dasmr.training.config import apply_overrides
@@ -71,11 +78,30 @@ def test_goal_and_obstacle_in_the_robot_frame(heading, goal, expected):
     assert (obstacle_ahead, obstacle_left) == pytest.approx(north, abs=1e-6)
 
 
-def test_numpy_and_jax_compute_the_same_features():
+def test_obstacle_distances_follow_the_goal_frame_features():
+    # Robot at (1, 1), obstacle at (1, 1.8): 0.8 m apart; goal at (1.3, 2.2): 0.5 m from the obstacle.
+    x = flat_input((1.0, 1.0), 0.3, (1.3, 2.2), (1.0, 1.8))
+    out = append_features(x, LAYOUT, "goal_frame_obstacle", np)
+    assert out.shape == (1, 20 + FEATURE_COUNTS["goal_frame_obstacle"]) == (1, 29)
+    assert np.array_equal(out[:, : 20 + N_FEATURES], goal_frame_features(x, LAYOUT, np))
+    assert out[0, 27:] == pytest.approx((0.8, 0.5), abs=1e-6)
+    # The goal's distance to the obstacle does not depend on where the robot is or faces.
+    moved = append_features(
+        flat_input((-1.5, 0.2), 2.0, (1.3, 2.2), (1.0, 1.8)), LAYOUT, "goal_frame_obstacle", np
+    )
+    assert moved[0, 28] == pytest.approx(0.5, abs=1e-6)
+    assert moved[0, 27] == pytest.approx(math.hypot(2.5, 1.6), abs=1e-6)
+    with pytest.raises(ValueError, match="unknown input features 'polar'"):
+        append_features(x, LAYOUT, "polar", np)
+
+
+@pytest.mark.parametrize("name", sorted(FEATURE_COUNTS))
+def test_numpy_and_jax_compute_the_same_features(name):
     obs = random_observations(1000, seed=3)
     x = np.concatenate([obs[k] for k in KEYS], axis=1)
-    numpy_out = goal_frame_features(x, LAYOUT, np)
-    jax_out = np.asarray(goal_frame_features(jnp.asarray(x), LAYOUT, jnp))
+    numpy_out = append_features(x, LAYOUT, name, np)
+    jax_out = np.asarray(append_features(jnp.asarray(x), LAYOUT, name, jnp))
+    assert numpy_out.shape == (1000, 20 + FEATURE_COUNTS[name])
     assert numpy_out.dtype == np.float32
     assert np.abs(numpy_out - jax_out).max() < 1e-5
 
@@ -101,25 +127,30 @@ def _perturbed_statistics(model, seed: int) -> None:
 
 
 @pytest.mark.parametrize(
-    "overrides",
-    [[], ["algo.algorithm=sac", "her.enabled=false", "env.reward_type=dense"]],
-    ids=["crossq", "sac"],
+    ("overrides", "features"),
+    [
+        ([], "goal_frame"),
+        (["algo.algorithm=sac", "her.enabled=false", "env.reward_type=dense"], "goal_frame"),
+        (["networks.obstacle_distance_features=true"], "goal_frame_obstacle"),
+    ],
+    ids=["crossq", "sac", "crossq-obstacle-distances"],
 )
-def test_goal_frame_networks_export_and_reload_exactly(tmp_path, overrides):
+def test_goal_frame_networks_export_and_reload_exactly(tmp_path, overrides, features):
     config = apply_overrides(smoke(), ["networks.goal_frame_features=true", *overrides])
+    inputs = 20 + FEATURE_COUNTS[features]
     model = build_model(config, make_env(config.env), tmp_path)
     _perturbed_statistics(model, seed=1)
     obs = random_observations(2000, seed=2)
     expected, _ = model.predict(obs, deterministic=True)
 
     policy = export_policy(model, {})
-    assert policy.input_features == "goal_frame"
-    assert policy.weights[0].shape[0] == 20 + N_FEATURES
-    # Both critics read the augmented observation too (their first layer: 27 inputs + 2 actions).
+    assert policy.input_features == features
+    assert policy.weights[0].shape[0] == inputs
+    # Both critics read the augmented observation too (their first layer: the inputs + 2 actions).
     critic_inputs = {
         leaf.shape[-2] for leaf in jax.tree_util.tree_leaves(model.policy.qf_state.params) if leaf.ndim == 3
     }
-    assert 20 + N_FEATURES + 2 in critic_inputs
+    assert inputs + 2 in critic_inputs
 
     saved = policy.save(tmp_path / "p.npz")
     onnx_path = save_onnx(NumpyPolicy.load(saved), tmp_path / "p.onnx")
@@ -133,7 +164,7 @@ def test_goal_frame_networks_export_and_reload_exactly(tmp_path, overrides):
     # A saved model (what checkpoints and best_model.zip are) comes back with the same networks.
     model.save(tmp_path / "model.zip")
     reloaded = load_model(tmp_path / "model.zip", config.algo.algorithm)
-    assert reloaded.policy.actor.input_features == "goal_frame"
+    assert reloaded.policy.actor.input_features == features
     assert np.abs(reloaded.predict(obs, deterministic=True)[0] - expected).max() < 1e-6
 
 

@@ -131,6 +131,7 @@ def test_overrides_are_typed():
         ("algo.exploration_noise_end_fraction=0.5", "exponent is 0 \\(white\\)"),
         ('algo.target_entropy_late="low"', "target_entropy_late must be a number"),
         ("algo.target_entropy_late=true", "target_entropy_late must be a number"),
+        ("networks.obstacle_distance_features=true", "set networks.goal_frame_features=true as well"),
     ],
 )
 def test_bad_overrides_name_the_field(override, message):
@@ -146,6 +147,13 @@ def test_coloured_noise_needs_the_numpy_sampler(other):
     assert "set algo.exploration_noise_exponent=0 too" in str(refused.value)  # says what to do
     white = apply_overrides(fast, ["algo.exploration_noise_exponent=0", other])
     assert white.algo.exploration_noise_exponent == 0
+
+
+def test_obstacle_distances_extend_the_goal_frame_features():
+    fast = preset("fast")
+    assert not fast.networks.obstacle_distance_features  # off in the preset
+    on = apply_overrides(fast, ["networks.obstacle_distance_features=true"])  # fast has goal-frame features
+    assert on.networks.obstacle_distance_features and on.networks.goal_frame_features
 
 
 def test_coloured_noise_may_end_part_way():

@@ -16,6 +16,21 @@ index  feature                                                   unit
 5-6    obstacle (X_o - X_c) in the robot frame: ahead, left       m
 =====  ========================================================  ====
 
+With ``networks.obstacle_distance_features`` as well (the set :data:`GOAL_FRAME_OBSTACLE`), two
+more follow them:
+
+=====  ========================================================  ====
+index  feature                                                   unit
+=====  ========================================================  ====
+7      distance from the robot centre to the obstacle centre      m
+8      distance from the goal to the obstacle centre              m
+=====  ========================================================  ====
+
+Both are norms of differences of state entries, round functions that a ReLU MLP approximates in
+facets. The second says, for the whole episode, how close to the obstacle the robot must end:
+the goals within 0.6 m of the obstacle centre are where the kept actors fail most (session 37,
+docs/training.md), and nothing else in the input names them.
+
 The goal is the ``desired_goal`` entry (what HER relabels), the position the ``achieved_goal``
 entry (X_c). One function serves numpy (exports, rollouts) and JAX (training), so the two cannot
 drift apart.
@@ -27,9 +42,13 @@ from dataclasses import dataclass
 from typing import Any
 
 GOAL_FRAME = "goal_frame"
-"""The name the exports record for these features."""
+"""The name the exports record for the seven goal-frame features."""
+GOAL_FRAME_OBSTACLE = "goal_frame_obstacle"
+"""The name the exports record for the goal-frame features followed by the two obstacle distances."""
 N_FEATURES = 7
 """How many numbers :func:`goal_frame_features` appends."""
+FEATURE_COUNTS = {GOAL_FRAME: N_FEATURES, GOAL_FRAME_OBSTACLE: N_FEATURES + 2}
+"""How many numbers each named feature set appends (the names an export may record)."""
 
 _HEADING_INDEX = 4
 """theta_c inside the state (dasmr.envs.dasmr_env.OBSERVATION_LABELS)."""
@@ -66,8 +85,9 @@ class GoalFrameLayout:
         )
 
 
-def goal_frame_features(x: Any, layout: GoalFrameLayout, xp: Any) -> Any:
-    """``x`` (batch, inputs) with the seven goal-frame features appended (batch, inputs + 7).
+def goal_frame_features(x: Any, layout: GoalFrameLayout, xp: Any, obstacle_distances: bool = False) -> Any:
+    """``x`` (batch, inputs) with the seven goal-frame features appended (batch, inputs + 7), and
+    with ``obstacle_distances`` the two obstacle distances after them (batch, inputs + 9).
 
     ``xp`` is the array module: ``numpy`` or ``jax.numpy``.
     """
@@ -81,5 +101,20 @@ def goal_frame_features(x: Any, layout: GoalFrameLayout, xp: Any) -> Any:
     goal_ahead, goal_left = robot_frame(layout.goal)
     obstacle_ahead, obstacle_left = robot_frame(layout.obstacle)
     distance = xp.sqrt(goal_ahead * goal_ahead + goal_left * goal_left)
-    features = xp.stack([cos, sin, goal_ahead, goal_left, distance, obstacle_ahead, obstacle_left], axis=1)
+    columns = [cos, sin, goal_ahead, goal_left, distance, obstacle_ahead, obstacle_left]
+    if obstacle_distances:
+        goal_dx = x[:, layout.goal] - x[:, layout.obstacle]
+        goal_dy = x[:, layout.goal + 1] - x[:, layout.obstacle + 1]
+        columns += [
+            xp.sqrt(obstacle_ahead * obstacle_ahead + obstacle_left * obstacle_left),
+            xp.sqrt(goal_dx * goal_dx + goal_dy * goal_dy),
+        ]
+    features = xp.stack(columns, axis=1)
     return xp.concatenate([x, features.astype(x.dtype)], axis=1)
+
+
+def append_features(x: Any, layout: GoalFrameLayout, name: str, xp: Any) -> Any:
+    """``x`` with the named feature set (:data:`FEATURE_COUNTS`) appended."""
+    if name not in FEATURE_COUNTS:
+        raise ValueError(f"unknown input features {name!r}: this dasmr reads {sorted(FEATURE_COUNTS)}")
+    return goal_frame_features(x, layout, xp, obstacle_distances=name == GOAL_FRAME_OBSTACLE)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dasmr.deploy.input_features import GOAL_FRAME, N_FEATURES, GoalFrameLayout, goal_frame_features
+from dasmr.deploy.input_features import FEATURE_COUNTS, GoalFrameLayout, append_features
 
 FORMAT = "dasmr-policy-v1"
 
@@ -37,16 +37,20 @@ class NumpyPolicy:
     """Provenance (algorithm, network sizes, training run) and the env config the policy was
     trained for, as JSON-ready data."""
     input_features: str | None = None
-    """Fixed features the network computes from its input: ``"goal_frame"`` or None."""
+    """Fixed features the network computes from its input: a name of
+    :data:`dasmr.deploy.input_features.FEATURE_COUNTS` (``"goal_frame"``,
+    ``"goal_frame_obstacle"``) or None."""
 
     def __post_init__(self) -> None:
         if len(self.weights) != len(self.biases) or not self.weights:
             raise ValueError("a policy needs one bias per weight matrix, and at least one layer")
-        if self.input_features not in (None, GOAL_FRAME):
+        if self.input_features is not None and self.input_features not in FEATURE_COUNTS:
             raise ValueError(
-                f"unknown input features {self.input_features!r}: this dasmr reads {GOAL_FRAME!r}"
+                f"unknown input features {self.input_features!r}: this dasmr reads "
+                f"{sorted(FEATURE_COUNTS)}: read it with the dasmr version that exported it, or export the "
+                "run again with this one"
             )
-        extra = N_FEATURES if self.input_features == GOAL_FRAME else 0
+        extra = FEATURE_COUNTS[self.input_features] if self.input_features is not None else 0
         if self.weights[0].shape[0] != sum(self.observation_sizes) + extra:
             raise ValueError("first layer does not match the observation size")
 
@@ -63,8 +67,8 @@ class NumpyPolicy:
         x = np.concatenate(
             [p.reshape(-1, size) for p, size in zip(parts, self.observation_sizes, strict=True)], axis=1
         )
-        if self.input_features == GOAL_FRAME:
-            x = goal_frame_features(x, self.layout, np)
+        if self.input_features is not None:
+            x = append_features(x, self.layout, self.input_features, np)
         for w, b in zip(self.weights[:-1], self.biases[:-1], strict=True):
             x = np.maximum(x @ w + b, 0.0)
         return x, parts[0].ndim == 1

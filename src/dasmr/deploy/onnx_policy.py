@@ -8,13 +8,15 @@ import numpy as np
 import onnx
 from onnx import TensorProto, helper, numpy_helper
 
-from dasmr.deploy.input_features import GOAL_FRAME, GoalFrameLayout
+from dasmr.deploy.input_features import GOAL_FRAME_OBSTACLE, GoalFrameLayout
 from dasmr.deploy.numpy_policy import NumpyPolicy
 
 OPSET = 17
 
 
-def _goal_frame_nodes(layout: GoalFrameLayout, source: str, target: str) -> tuple[list, list]:
+def _goal_frame_nodes(
+    layout: GoalFrameLayout, source: str, target: str, obstacle_distances: bool
+) -> tuple[list, list]:
     """Nodes (and constants) appending :func:`~dasmr.deploy.input_features.goal_frame_features`
     to the (batch, inputs) tensor ``source`` as ``target``, operation for operation."""
     nodes, constants = [], []
@@ -49,19 +51,31 @@ def _goal_frame_nodes(layout: GoalFrameLayout, source: str, target: str) -> tupl
 
     goal_ahead, goal_left = robot_frame("gf_goal", layout.goal)
     obstacle_ahead, obstacle_left = robot_frame("gf_obstacle", layout.obstacle)
-    squares = op(
-        "Add",
-        [op("Mul", [goal_ahead, goal_ahead], "gf_a2"), op("Mul", [goal_left, goal_left], "gf_l2")],
-        "gf_d2",
-    )
-    distance = op("Sqrt", [squares], "gf_distance")
+
+    def norm(prefix: str, dx: str, dy: str) -> str:
+        squares = op(
+            "Add",
+            [op("Mul", [dx, dx], f"{prefix}_dx2"), op("Mul", [dy, dy], f"{prefix}_dy2")],
+            f"{prefix}_d2",
+        )
+        return op("Sqrt", [squares], prefix)
+
+    distance = norm("gf_distance", goal_ahead, goal_left)
     parts = [source, cos, sin, goal_ahead, goal_left, distance, obstacle_ahead, obstacle_left]
+    if obstacle_distances:
+        # The goal's and the obstacle's columns, gathered by robot_frame above.
+        goal_dx = op("Sub", ["gf_goal_x", "gf_obstacle_x"], "gf_goal_obstacle_dx")
+        goal_dy = op("Sub", ["gf_goal_y", "gf_obstacle_y"], "gf_goal_obstacle_dy")
+        parts += [
+            norm("gf_obstacle_distance", obstacle_ahead, obstacle_left),
+            norm("gf_goal_obstacle_distance", goal_dx, goal_dy),
+        ]
     nodes.append(helper.make_node("Concat", parts, [target], axis=1))
     return nodes, constants
 
 
 def to_onnx(policy: NumpyPolicy) -> onnx.ModelProto:
-    """Build the ONNX model: Concat [-> goal-frame features] -> (MatMul, Add, Relu)* -> MatMul,
+    """Build the ONNX model: Concat [-> input features] -> (MatMul, Add, Relu)* -> MatMul,
     Add -> Tanh -> scale."""
     inputs = [
         helper.make_tensor_value_info(k, TensorProto.FLOAT, ["batch", size])
@@ -70,8 +84,10 @@ def to_onnx(policy: NumpyPolicy) -> onnx.ModelProto:
     nodes = [helper.make_node("Concat", list(policy.observation_keys), ["x0"], axis=1)]
     initializers = []
     current = "x0"
-    if policy.input_features == GOAL_FRAME:
-        feature_nodes, initializers = _goal_frame_nodes(policy.layout, current, "x0_features")
+    if policy.input_features is not None:
+        feature_nodes, initializers = _goal_frame_nodes(
+            policy.layout, current, "x0_features", policy.input_features == GOAL_FRAME_OBSTACLE
+        )
         nodes += feature_nodes
         current = "x0_features"
     for i, (w, b) in enumerate(zip(policy.weights, policy.biases, strict=True)):

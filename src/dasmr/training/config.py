@@ -35,6 +35,12 @@ class NetworkConfig:
     paper's plain MLPs on the state. On in ``fast`` since session 31 (rows 102-103 of
     docs/training.md: kept actors 92 / 98 % and 95 / 97 % on seeds 9527 and 9, against 79 / 88 %
     and 71 / 84 % without)."""
+    obstacle_distance_features: bool = False
+    """With ``goal_frame_features``, append two more: the distances from the robot centre and
+    from the goal to the obstacle centre [m] (the feature set ``goal_frame_obstacle`` of
+    :mod:`dasmr.deploy.input_features`). The second names, for a whole episode, the goals beside
+    the obstacle, where the kept actors fail most (session 37). Off in every preset (session 38's
+    trial: docs/training.md)."""
 
 
 @dataclass(frozen=True)
@@ -293,6 +299,11 @@ def validate(config: RunConfig) -> None:
         raise ValueError(f"algo.gamma must lie in (0, 1], got {a.gamma}")
     if a.learning_starts < 0:
         raise ValueError(f"algo.learning_starts must be >= 0, got {a.learning_starts}")
+    if config.networks.obstacle_distance_features and not config.networks.goal_frame_features:
+        raise ValueError(
+            "networks.obstacle_distance_features extends the goal-frame features: set "
+            "networks.goal_frame_features=true as well"
+        )
     if config.her.relabelled_success_terminates and not config.env.terminate_on_success:
         raise ValueError(
             "her.relabelled_success_terminates needs env.terminate_on_success=true "

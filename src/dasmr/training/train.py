@@ -85,7 +85,9 @@ def build_model(config: RunConfig, env: Monitor, tensorboard_dir: Path) -> OffPo
             "net_arch": {"pi": list(config.networks.actor_units), "qf": list(config.networks.critic_units)},
             **lr.get("policy_kwargs", {}),
             **(
-                goal_frame_policy_kwargs(a.algorithm, env.observation_space)
+                goal_frame_policy_kwargs(
+                    a.algorithm, env.observation_space, config.networks.obstacle_distance_features
+                )
                 if config.networks.goal_frame_features
                 else {}
             ),
