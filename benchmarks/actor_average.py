@@ -33,7 +33,7 @@ def main() -> None:
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores")
     config = preset(args.preset)
     with tempfile.TemporaryDirectory() as tmp:
-        model = build_model(config, make_env(config.env), Path(tmp))
+        model = build_model(config, make_env(config), Path(tmp))
         model.learn(total_timesteps=config.algo.learning_starts + 4 * config.algo.train_freq)
         average = ActorAverage(0.9998)
         average.update(model)

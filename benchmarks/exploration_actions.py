@@ -45,7 +45,7 @@ def main() -> None:
         for label, (numpy_sampling, beta) in samplers.items():
             algo = replace(base.algo, numpy_exploration=numpy_sampling, exploration_noise_exponent=beta)
             config = replace(base, algo=algo)
-            model = build_model(config, make_env(config.env), Path(tmp) / label.replace(", ", "-"))
+            model = build_model(config, make_env(config), Path(tmp) / label.replace(", ", "-"))
             model.learn(total_timesteps=config.algo.learning_starts + 4 * config.algo.train_freq)
             models[label] = model
         space = models["numpy"].observation_space

@@ -40,7 +40,7 @@ def main() -> None:
     args = parser.parse_args()
     config = fast()
     n = config.algo.batch_size * config.algo.gradient_steps
-    env = make_env(config.env)
+    env = make_env(config)
     with tempfile.TemporaryDirectory() as tmp:
         model = build_model(config, env, Path(tmp))
         model.learning_starts = args.steps + 1  # collect only: no updates, random actions

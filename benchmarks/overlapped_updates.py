@@ -85,9 +85,9 @@ def main() -> None:
         f"{a.gradient_steps} updates per {a.train_freq} env steps"
     )
     with tempfile.TemporaryDirectory() as tmp:
-        model = build_model(config, make_env(config.env), Path(tmp) / "tb")
+        model = build_model(config, make_env(config), Path(tmp) / "tb")
         model.learn(total_timesteps=a.learning_starts + 2000)  # buffer filled, update compiled
-    env = make_env(config.env)
+    env = make_env(config)
     rng = np.random.default_rng(0)
     obs, _ = env.reset(seed=1)
 

@@ -43,7 +43,7 @@ def main() -> None:
         for name in args.presets:
             base, *overrides = name.split("+")
             config = apply_overrides(preset(base), overrides)
-            model = build_model(config, make_env(config.env), Path(tmp) / name)
+            model = build_model(config, make_env(config), Path(tmp) / name)
             model.learn(total_timesteps=config.algo.learning_starts + 2 * config.algo.train_freq)
             models[name] = (config, model)
         rates: dict[str, list[float]] = {name: [] for name in args.presets}

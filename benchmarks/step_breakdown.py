@@ -66,7 +66,7 @@ def main() -> None:
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores")
     durations: dict[str, list[float]] = collections.defaultdict(list)
     with tempfile.TemporaryDirectory() as tmp:
-        model = build_model(config, make_env(config.env), Path(tmp))
+        model = build_model(config, make_env(config), Path(tmp))
         model.learn(total_timesteps=config.algo.learning_starts + 4 * config.algo.train_freq)
         instrument(model, durations)
         start_steps, start = model.num_timesteps, time.perf_counter()

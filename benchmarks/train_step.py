@@ -72,7 +72,7 @@ def update_gflop(
 
 def measure(width: int, updates: int, steps: int, gflops: float) -> dict[str, float]:
     config = dataclasses.replace(paper(), networks=NetworkConfig(critic_units=(width, width)))
-    env = make_env(config.env)
+    env = make_env(config)
     with tempfile.TemporaryDirectory() as tmp:
         model = build_model(config, env, Path(tmp))
         model.learn(total_timesteps=config.algo.learning_starts + 50, progress_bar=False)  # fill + JIT

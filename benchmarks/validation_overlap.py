@@ -43,7 +43,7 @@ def main() -> None:
     times: dict[str, list[float]] = {"in-process": [], "background": []}
     learn_only: list[float] = []
     with tempfile.TemporaryDirectory() as tmp, get_context("spawn").Pool(1) as pool:
-        model = build_model(config, make_env(config.env), Path(tmp) / args.preset)
+        model = build_model(config, make_env(config), Path(tmp) / args.preset)
         model.learn(total_timesteps=config.algo.learning_starts + 2 * config.algo.train_freq)
         pool.apply(goal_set_metrics, (policy, config.env, goals[:1]))  # start the worker once
         for _ in range(args.rounds):

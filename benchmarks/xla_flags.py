@@ -45,7 +45,7 @@ def child(preset_name: str, steps: int) -> None:
 
     config = preset(preset_name)
     with tempfile.TemporaryDirectory() as tmp:
-        model = build_model(config, make_env(config.env), Path(tmp) / preset_name)
+        model = build_model(config, make_env(config), Path(tmp) / preset_name)
         model.learn(total_timesteps=config.algo.learning_starts + 4 * config.algo.train_freq)
         start_steps, start = model.num_timesteps, time.perf_counter()
         model.learn(total_timesteps=steps, reset_num_timesteps=False)

@@ -82,7 +82,7 @@ def test_sac_baseline_actor_exports_too(tmp_path):
     from dasmr.training.train import build_model, make_env
 
     config = apply_overrides(smoke(), ["algo.algorithm=sac", "her.enabled=false", "env.reward_type=dense"])
-    model = build_model(config, make_env(config.env), tmp_path)
+    model = build_model(config, make_env(config), tmp_path)
     obs = random_observations(500, seed=1)
     expected, _ = model.predict(obs, deterministic=True)
     actions, _ = export_policy(model, {}).predict(obs)

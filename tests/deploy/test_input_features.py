@@ -138,7 +138,7 @@ def _perturbed_statistics(model, seed: int) -> None:
 def test_goal_frame_networks_export_and_reload_exactly(tmp_path, overrides, features):
     config = apply_overrides(smoke(), ["networks.goal_frame_features=true", *overrides])
     inputs = 20 + FEATURE_COUNTS[features]
-    model = build_model(config, make_env(config.env), tmp_path)
+    model = build_model(config, make_env(config), tmp_path)
     _perturbed_statistics(model, seed=1)
     obs = random_observations(2000, seed=2)
     expected, _ = model.predict(obs, deterministic=True)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from dasmr.envs import DASMRGoalEnv, EnvConfig
-from dasmr.envs.goals import goal_sequence, sample_goal, validate_goal
+from dasmr.envs.goals import goal_sequence, sample_goal, sample_goal_near_obstacle, validate_goal
 
 C = EnvConfig()
 
@@ -47,3 +47,22 @@ def test_goal_sequence_is_what_a_seeded_env_meets():
 def test_invalid_goals_are_explained(goal, message):
     with pytest.raises(ValueError, match=message):
         validate_goal(C, goal)
+
+
+def test_goals_near_the_obstacle_fill_the_band_beside_it_uniformly():
+    rng = np.random.default_rng(2)
+    goals = np.array([sample_goal_near_obstacle(C, rng, 0.6) for _ in range(3000)])
+    gaps = np.hypot(goals[:, 0], goals[:, 1] - 0.8)
+    assert gaps.min() >= C.goal_exclusion_radius_m and gaps.max() <= 0.6
+    assert goals[:, 1].min() >= 0.8  # inside the goal region, which starts at the obstacle's y
+    # Uniform over the half annulus: the share inside radius r grows with r^2 - r_min^2.
+    r_min, r_mid = C.goal_exclusion_radius_m, 0.52
+    inner = np.mean(gaps <= r_mid)
+    assert inner == pytest.approx((r_mid**2 - r_min**2) / (0.6**2 - r_min**2), abs=0.03)
+    # Both sides of the obstacle, in equal shares.
+    assert np.mean(goals[:, 0] < 0) == pytest.approx(0.5, abs=0.03)
+
+
+def test_a_radius_inside_the_exclusion_zone_is_refused_with_what_to_do():
+    with pytest.raises(ValueError, match="choose a larger radius"):
+        sample_goal_near_obstacle(C, np.random.default_rng(0), C.goal_exclusion_radius_m - 0.01)

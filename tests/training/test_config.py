@@ -132,6 +132,9 @@ def test_overrides_are_typed():
         ('algo.target_entropy_late="low"', "target_entropy_late must be a number"),
         ("algo.target_entropy_late=true", "target_entropy_late must be a number"),
         ("networks.obstacle_distance_features=true", "set networks.goal_frame_features=true as well"),
+        ("training_goals.near_obstacle_share=1.5", re.escape("near_obstacle_share must lie in [0, 1]")),
+        ("training_goals.near_obstacle_start_fraction=1", "near_obstacle_start_fraction must lie in"),
+        ("training_goals.near_obstacle_radius_m=0.4", "must exceed the env's goal exclusion radius"),
     ],
 )
 def test_bad_overrides_name_the_field(override, message):
@@ -154,6 +157,18 @@ def test_obstacle_distances_extend_the_goal_frame_features():
     assert not fast.networks.obstacle_distance_features  # off in the preset
     on = apply_overrides(fast, ["networks.obstacle_distance_features=true"])  # fast has goal-frame features
     assert on.networks.obstacle_distance_features and on.networks.goal_frame_features
+
+
+def test_goals_beside_the_obstacle_are_off_in_the_presets_and_need_a_band_inside_the_goal_region():
+    for name in PRESETS:
+        assert preset(name).training_goals.near_obstacle_share == 0.0  # the paper's uniform goals
+    on = apply_overrides(preset("fast"), ["training_goals.near_obstacle_share=1"])  # the band alone
+    assert on.training_goals.near_obstacle_share == 1.0
+    # A scene whose goal region lies far from the obstacle has no goal beside it: refused up front.
+    far = ["env.goal_y_range_m=[1.8, 2.0]", "training_goals.near_obstacle_share=0.2"]
+    with pytest.raises(ValueError, match="choose a larger radius"):
+        apply_overrides(preset("fast"), far)
+    assert apply_overrides(preset("fast"), far[:1]).training_goals.near_obstacle_share == 0.0  # off: no check
 
 
 def test_coloured_noise_may_end_part_way():

@@ -16,7 +16,7 @@ from dasmr.training.train import build_model, make_env
 def _model(tmp_path, algorithm: str = "crossq", **algo_changes):
     base = smoke()
     config: RunConfig = replace(base, algo=replace(base.algo, algorithm=algorithm, **algo_changes))
-    model = build_model(config, make_env(config.env), tmp_path / "tb")
+    model = build_model(config, make_env(config), tmp_path / "tb")
     # Past learning_starts, so the actor and its BatchRenorm statistics have moved from their init.
     model.learn(total_timesteps=config.algo.learning_starts + 100)
     return model
@@ -148,7 +148,7 @@ def test_a_saved_model_samples_every_episode_when_loaded(tmp_path):
     data, _, _ = load_from_zip_file(tmp_path / "model.zip")
     unsaved = {"greedy_episode_share", "greedy_episode_start_step", "_greedy_rng", "_greedy_episode"}
     assert not unsaved & set(data)
-    loaded = type(model).load(tmp_path / "model.zip", env=make_env(smoke().env))  # as a resume loads it
+    loaded = type(model).load(tmp_path / "model.zip", env=make_env(smoke()))  # as a resume loads it
     assert loaded.greedy_episode_share == 0.0 and not any(_greedy_flags(loaded, one, 20))
 
 

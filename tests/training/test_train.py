@@ -238,7 +238,7 @@ def test_exploration_noise_is_held_for_the_configured_steps(tmp_path, hold):
     config = apply_overrides(
         smoke(), ["algo.train_freq=8", "algo.gradient_steps=8", f"algo.exploration_hold_steps={hold}"]
     )
-    model = build_model(config, make_env(config.env), tmp_path)
+    model = build_model(config, make_env(config), tmp_path)
     assert model.sde_sample_freq == (hold if hold > 1 else -1)
     assert model.use_sde_at_warmup == (hold > 1)
     obs = observations(1)[0]
@@ -258,7 +258,7 @@ def test_warmup_actions_are_held_for_the_configured_steps(tmp_path, hold):
     from dasmr.training.train import build_model, make_env
 
     config = apply_overrides(smoke(), [f"algo.warmup_hold_steps={hold}"])
-    model = build_model(config, make_env(config.env), tmp_path)
+    model = build_model(config, make_env(config), tmp_path)
     starts = config.algo.learning_starts
     actions = []
     for step in range(12):
@@ -289,7 +289,7 @@ def test_target_entropy_reaches_the_model(tmp_path, setting, expected):
     from dasmr.training.train import build_model, make_env
 
     config = apply_overrides(smoke(), [f'algo.target_entropy="{setting}"'])
-    model = build_model(config, make_env(config.env), tmp_path)
+    model = build_model(config, make_env(config), tmp_path)
     assert model.target_entropy == pytest.approx(expected)  # "auto": minus the 2 action dimensions
 
 
@@ -334,9 +334,9 @@ def test_learning_rate_anneals_in_crossq_and_across_a_resume(tmp_path):
     from dasmr.training.train import build_model, make_env
 
     config = apply_overrides(smoke(), ["algo.total_timesteps=400", "algo.learning_rate_final=3e-5"])
-    fresh = build_model(config, make_env(config.env), tmp_path / "tb")
+    fresh = build_model(config, make_env(config), tmp_path / "tb")
     assert isinstance(fresh, ScheduledCrossQ) and _step_sizes(fresh) == pytest.approx((3e-4, 3e-4))
-    constant = build_model(smoke(), make_env(smoke().env), tmp_path / "tb")
+    constant = build_model(smoke(), make_env(smoke()), tmp_path / "tb")
     assert not isinstance(constant, ScheduledCrossQ)  # the presets' runs stay plain SBX CrossQ
 
     run_dir = tmp_path / "run"

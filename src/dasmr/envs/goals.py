@@ -1,4 +1,5 @@
-"""Goal sampling: uniform over the goal region, skipping goals no safe pose can reach."""
+"""Goal sampling: uniform over the goal region (or its part beside the obstacle), skipping goals
+no safe pose can reach."""
 
 from __future__ import annotations
 
@@ -48,6 +49,29 @@ def sample_goal(config: EnvConfig, rng: np.random.Generator) -> tuple[float, flo
     raise ValueError(
         "no reachable goal found in 10,000 draws: the goal region lies inside the obstacle's "
         "exclusion zone; move the goal region"
+    )
+
+
+def sample_goal_near_obstacle(
+    config: EnvConfig, rng: np.random.Generator, radius_m: float
+) -> tuple[float, float]:
+    """Draw a goal uniformly from the reachable goals of the goal region that lie within
+    ``radius_m`` of the obstacle centre.
+
+    Drawn from the part of the goal region inside the disc's bounding square, so that most draws
+    land in the disc whatever the region's size; the result is uniform over the band all the same.
+    """
+    ox, oy = config.scene.obstacle_xy_m
+    x0, x1 = max(config.goal_x_range_m[0], ox - radius_m), min(config.goal_x_range_m[1], ox + radius_m)
+    y0, y1 = max(config.goal_y_range_m[0], oy - radius_m), min(config.goal_y_range_m[1], oy + radius_m)
+    if x0 < x1 and y0 < y1:
+        for _ in range(10_000):
+            x, y = float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1))
+            if math.hypot(x - ox, y - oy) <= radius_m and goal_problem(config, (x, y)) is None:
+                return (x, y)
+    raise ValueError(
+        f"no reachable goal of the goal region lies within {radius_m} m of the obstacle centre "
+        f"(goals must be >= {config.goal_exclusion_radius_m:.3f} m from it): choose a larger radius"
     )
 
 

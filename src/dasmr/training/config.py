@@ -11,8 +11,11 @@ import math
 from dataclasses import dataclass, field
 from typing import Literal
 
+import numpy as np
+
 from dasmr.configio import from_dict, to_dict
 from dasmr.envs.config import EnvConfig
+from dasmr.envs.goals import sample_goal_near_obstacle
 from dasmr.evaluation.goalsets import UNSEEN_SEED
 
 Algorithm = Literal["crossq", "sac"]
@@ -170,6 +173,28 @@ class AlgoConfig:
 
 
 @dataclass(frozen=True)
+class TrainingGoalConfig:
+    """Which goals the training episodes get. Validation and evaluation always draw theirs from
+    the whole goal region, and the env's own goal sequence (the seen goals) is left as it is: an
+    episode given a goal here draws none from it."""
+
+    near_obstacle_share: float = 0.0
+    """[probability, 0 to 1] Share of the training episodes, from ``near_obstacle_start_fraction``
+    of the run on, whose goal is drawn uniformly from the reachable goals within
+    ``near_obstacle_radius_m`` of the obstacle centre instead of from the whole goal region. Why:
+    the kept actors fail most goals of the band beside the obstacle (docs/training.md, "Where the
+    kept actors fail"), which is 6 % of the goal region, so 6 % of the episodes and of the
+    relabelled goals. 0: the paper's uniform goals throughout. A resumed run may change it
+    (``--set``)."""
+    near_obstacle_radius_m: float = 0.6
+    """[m] Outer radius of that band around the obstacle centre; its inner radius is the env's
+    ``goal_exclusion_radius_m`` (0.4265 m for the paper's scene)."""
+    near_obstacle_start_fraction: float = 0.0
+    """[share of ``total_timesteps``, 0 to 1) Where those goals begin: only episodes that start
+    at or after this step may be given one."""
+
+
+@dataclass(frozen=True)
 class LogConfig:
     """What the run records and how often."""
 
@@ -253,6 +278,8 @@ class RunConfig:
     """Monitoring and checkpoints."""
     validation: ValidationConfig = field(default_factory=ValidationConfig)
     """Held-out evaluation during training and best-model selection."""
+    training_goals: TrainingGoalConfig = field(default_factory=TrainingGoalConfig)
+    """Where the training episodes' goals come from."""
 
     def __post_init__(self) -> None:
         validate(self)
@@ -299,6 +326,7 @@ def validate(config: RunConfig) -> None:
         raise ValueError(f"algo.gamma must lie in (0, 1], got {a.gamma}")
     if a.learning_starts < 0:
         raise ValueError(f"algo.learning_starts must be >= 0, got {a.learning_starts}")
+    _validate_training_goals(config)
     if config.networks.obstacle_distance_features and not config.networks.goal_frame_features:
         raise ValueError(
             "networks.obstacle_distance_features extends the goal-frame features: set "
@@ -391,6 +419,23 @@ def _validate_validation(config: RunConfig) -> None:
             "validation.average_decay keeps an average of the actor for validation, which is off "
             "(validation.every_steps = 0): set every_steps, or average_decay to null"
         )
+
+
+def _validate_training_goals(config: RunConfig) -> None:
+    g = config.training_goals
+    share_meaning = "a share of the episodes; 0: none, 1: all"
+    _require_share(
+        "training_goals.near_obstacle_share", g.near_obstacle_share, share_meaning, one_allowed=True
+    )
+    _require_share("training_goals.near_obstacle_start_fraction", g.near_obstacle_start_fraction)
+    radius, exclusion = g.near_obstacle_radius_m, config.env.goal_exclusion_radius_m
+    if not (math.isfinite(radius) and radius > exclusion):
+        raise ValueError(
+            f"training_goals.near_obstacle_radius_m must exceed the env's goal exclusion radius "
+            f"{exclusion:.3f} m (no goal lies closer to the obstacle), got {radius}"
+        )
+    if g.near_obstacle_share > 0:
+        sample_goal_near_obstacle(config.env, np.random.default_rng(0), radius)  # says if none lies there
 
 
 def _require_share(

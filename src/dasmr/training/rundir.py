@@ -68,12 +68,16 @@ RESUME_SETTINGS = (
     "algo.target_entropy_late",
     "algo.target_entropy_late_start_fraction",
     "validation.keep_policies",
+    "training_goals.near_obstacle_share",
+    "training_goals.near_obstacle_radius_m",
+    "training_goals.near_obstacle_start_fraction",
 )
 """The config fields a resumed run may change (``dasmr train --resume RUN --set ...``): the
 learning-rate schedule, the share of greedy episodes and where they begin, where coloured
-exploration noise ends, the late entropy target and where it begins, and whether validated
-actors are kept, which act on the steps still to come only. Anything else would make the
-checkpoint's buffer, networks or counters those of another run."""
+exploration noise ends, the late entropy target and where it begins, whether validated actors
+are kept, and the share of training goals beside the obstacle, its radius and where it begins,
+which act on the steps still to come only. Anything else would make the checkpoint's buffer,
+networks or counters those of another run."""
 
 
 def export_metadata(config: RunConfig, run_dir: Path) -> dict[str, object]:

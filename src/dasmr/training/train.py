@@ -14,7 +14,6 @@ from stable_baselines3.common.callbacks import CallbackList
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
-from dasmr.envs.config import EnvConfig
 from dasmr.envs.dasmr_env import DASMRGoalEnv
 from dasmr.training.algorithms import algorithm_class, scheduled_lr_kwargs
 from dasmr.training.averaging import ActorAverage
@@ -38,6 +37,7 @@ from dasmr.training.schedule import (
     learning_rate_schedule,
     target_entropy_late_step,
 )
+from dasmr.training.training_goals import near_obstacle_goals
 
 GOAL_SLOT = (2, 4)
 """Where X_d sits in the env's 16-number observation (see DASMRGoalEnv's observation table)."""
@@ -56,9 +56,10 @@ class TrainResult:
     stop_reason: str | None
 
 
-def make_env(config: EnvConfig) -> Monitor:
-    """The training env: one non-vectorised DASMR env, with SB3's Monitor for episode stats."""
-    return Monitor(DASMRGoalEnv(config))
+def make_env(config: RunConfig, step: int = 0) -> Monitor:
+    """The training env at environment step ``step`` of the run: one non-vectorised DASMR env,
+    its goals from the run's ``training_goals``, with SB3's Monitor for episode stats."""
+    return Monitor(near_obstacle_goals(DASMRGoalEnv(config.env), config, step))
 
 
 def build_model(config: RunConfig, env: Monitor, tensorboard_dir: Path) -> OffPolicyAlgorithm:
@@ -157,7 +158,7 @@ def train(
         checkpoint = None
 
     # 2. The environment (one, non-vectorised, as in the paper).
-    env = make_env(config.env)
+    env = make_env(config, checkpoint.step if checkpoint is not None else 0)
 
     # 3. The model: fresh, or restored with its replay buffer.
     log = EpisodeLog(run_dir / CSV_NAME, config.log.window_episodes, config.log.log_every_episodes)
