@@ -7,8 +7,10 @@ give several (seeds, goal sets) to pool them. Goals are sorted into bands of the
 the obstacle centre, from the goal exclusion radius (the nearest a reachable goal can be) through
 ``--edges`` [m] to infinity. Prints one row per band: goals, failures and failure rate, and how
 the failures ended, by the metrics ``dasmr evaluate`` counts: collision, no progress (never came
-0.1 m closer than the start), other (stopped short, stalled or timed out elsewhere). Reads saved
-episodes only; runs no simulator.
+0.1 m closer than the start), other (stopped short, stalled or timed out elsewhere); and two
+medians that show how near the obstacle the policy dares to drive: the closest robot-obstacle
+clearance of the band's episodes [m] and the closest the failed ones came to their goal [m].
+Reads saved episodes only; runs no simulator.
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ def main() -> None:
     if sorted(args.edges) != args.edges:
         parser.error(f"--edges must increase, got {args.edges}")
 
-    rows: list[tuple[float, bool, str]] = []
+    rows: list[tuple[float, bool, str, float, float]] = []
     exclusion_m = 0.0
     for folder in args.folders:
         episodes, config = load_goal_set(folder)
@@ -51,7 +53,7 @@ def main() -> None:
                 kind = "no progress"
             else:
                 kind = "other"
-            rows.append((gap, ok, kind))
+            rows.append((gap, ok, kind, float(e.clearance.min()), float(e.distance.min())))
 
     if args.edges[0] <= exclusion_m:
         parser.error(
@@ -60,8 +62,11 @@ def main() -> None:
     gaps = np.array([r[0] for r in rows])
     edges = [exclusion_m, *args.edges, math.inf]
     print(f"{len(rows)} episodes from {len(args.folders)} goal sets; exclusion radius {exclusion_m:.3f} m")
-    print("| goal to obstacle centre [m] | goals | failures | failure % | collision | no progress | other |")
-    print("|---|---|---|---|---|---|---|")
+    print(
+        "| goal to obstacle centre [m] | goals | failures | failure % | collision | no progress | other "
+        "| closest clearance, median [m] | failures' closest to goal, median [m] |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|")
     for low, high in itertools.pairwise(edges):
         inside = [r for r, g in zip(rows, gaps, strict=True) if low <= g < high]
         failed = [r for r in inside if not r[1]]
@@ -69,9 +74,16 @@ def main() -> None:
         rate = 100.0 * len(failed) / len(inside) if inside else float("nan")
         label = f"{low:.2f}-{high:.2f}" if math.isfinite(high) else f">= {low:.2f}"
         counts = " | ".join(str(k) for k in kinds)
-        print(f"| {label} | {len(inside)} | {len(failed)} | {rate:.1f} | {counts} |")
+        clearance = _median([r[3] for r in inside])
+        reach = _median([r[4] for r in failed])
+        print(f"| {label} | {len(inside)} | {len(failed)} | {rate:.1f} | {counts} | {clearance} | {reach} |")
     total_failed = sum(not r[1] for r in rows)
-    print(f"| all | {len(rows)} | {total_failed} | {100.0 * total_failed / len(rows):.1f} | | | |")
+    print(f"| all | {len(rows)} | {total_failed} | {100.0 * total_failed / len(rows):.1f} | | | | | |")
+
+
+def _median(values: list[float]) -> str:
+    """The median to the millimetre, or a dash for no values."""
+    return f"{float(np.median(values)):.3f}" if values else "-"
 
 
 if __name__ == "__main__":
