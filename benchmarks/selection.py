@@ -9,10 +9,10 @@ is rolled out to the first ``--validation-goals`` goals of the run's validation 
 ``validation.episodes`` goals are the ones training validated on: their success rate is checked
 against ``validation.csv``) and to the seen and unseen test goals that ``dasmr evaluate`` draws
 (``--episodes`` each). Prints one row per actor, then the actor each rule keeps and how it tests:
-the highest success on the first k validation goals (ties: the lower final error, then the earlier
-row, as training's Validator keeps), the final actor, and the best on the test goals themselves
-(a ceiling no rule can reach without looking at them); last, how closely each k-goal validation
-rate tracks the test rate (the mean of seen and unseen) over the actors.
+the highest success on the first k validation goals (ties: fewer collisions, the lower final
+error, then the earlier row, as training's Validator keeps), the final actor, and the best on the
+test goals themselves (a ceiling no rule can reach without looking at them); last, how closely
+each k-goal validation rate tracks the test rate (the mean of seen and unseen) over the actors.
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ are printed: the work the worker did beside training for that row. Then, for eac
 would have written (the windows beginning at or after START of the run, the first row of each,
 and the final one; the average's rows from the run's own ``average_start_fraction``), their worker
 steps and seconds against the run's own, and the row it would have kept (the Validator's rule:
-the highest success, then the lower final error, then the earlier row). Training is unchanged by
+the highest success, then fewer collisions, the lower final error, the earlier row). Training is unchanged by
 validation, so those rows are exactly the ones the sparser run writes.
 """
 

@@ -32,16 +32,21 @@ from dasmr.training.validation_log import (
 from .test_train import observations
 
 
-def row(steps: int, sr: float, ae: float = 0.2) -> ValidationRow:
-    return ValidationRow(steps, float(steps), sr, ae, 0.5, 0.0, 0.0)
+def row(steps: int, sr: float, ae: float = 0.2, collisions: float = 0.0) -> ValidationRow:
+    return ValidationRow(steps, float(steps), sr, ae, 0.5, collisions, 0.0)
 
 
-def test_a_row_beats_another_by_success_then_by_final_error():
+def test_a_row_beats_another_by_success_then_collisions_then_final_error():
     assert row(1, 50.0).beats(None)
     assert row(2, 60.0, ae=0.5).beats(row(1, 50.0, ae=0.1))
     assert not row(2, 40.0, ae=0.01).beats(row(1, 50.0, ae=0.5))
     assert row(2, 50.0, ae=0.1).beats(row(1, 50.0, ae=0.2))
     assert not row(2, 50.0, ae=0.2).beats(row(1, 50.0, ae=0.2))  # a tie keeps the earlier model
+    # At the same success rate the safer actor wins, whatever its final error ...
+    assert row(2, 88.0, ae=0.20, collisions=0.0).beats(row(1, 88.0, ae=0.15, collisions=10.0))
+    assert not row(2, 88.0, ae=0.10, collisions=4.0).beats(row(1, 88.0, ae=0.30, collisions=2.0))
+    # ... but collisions never outweigh success: a higher rate wins even with more of them.
+    assert row(2, 90.0, collisions=8.0).beats(row(1, 88.0, collisions=0.0))
 
 
 def test_log_records_rows_and_restores_to_a_checkpoint(tmp_path):

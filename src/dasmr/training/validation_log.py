@@ -1,9 +1,10 @@
 """The record of validation during training: ``validation.csv``, and which row was best.
 
 :class:`dasmr.training.callbacks.Validator` validates the deterministic actor on held-out goals
-and writes its rows here; a row whose success rate beats every earlier one (ties: lower final
-error) has its model saved as ``best_model.zip`` and itself as ``best.json``. This module is the
-bookkeeping alone (no SB3, no simulator), so it can be restored on resume, tested and plotted.
+and writes its rows here; a row whose success rate beats every earlier one (ties: fewer
+collisions, then lower final error) has its model saved as ``best_model.zip`` and itself as
+``best.json``. This module is the bookkeeping alone (no SB3, no simulator), so it can be restored
+on resume, tested and plotted.
 """
 
 from __future__ import annotations
@@ -57,10 +58,18 @@ class ValidationRow:
         )
 
     def beats(self, other: ValidationRow | None) -> bool:
-        """Higher success rate, or the same with a smaller mean final distance."""
+        """Higher success rate; at the same rate, fewer collisions, then a smaller mean final
+        distance. Collisions come before the final error because the bar is safety first: in
+        session 40 (row 129 of docs/training.md) two actors validated at 88 %, the one kept on its
+        lower final error colliding in 10 % of its validation episodes and the other in none;
+        tested, they scored 90 / 97 % with 5 / 3 % collisions and 90 / 96 % with none."""
         if other is None:
             return True
-        return (self.success_rate, -self.ae_mean) > (other.success_rate, -other.ae_mean)
+        return (self.success_rate, -self.collision_rate, -self.ae_mean) > (
+            other.success_rate,
+            -other.collision_rate,
+            -other.ae_mean,
+        )
 
 
 class ValidationLog:
