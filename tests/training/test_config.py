@@ -50,6 +50,7 @@ def test_fast_keeps_the_papers_task_reward_and_method():
     assert f.algo.greedy_episode_start_fraction == 0.5  # ... in the run's second half
     assert p.algo.greedy_episode_share == 0.0  # the paper's preset samples every action
     assert f.algo.exploration_noise_exponent == 1.0  # pink exploration noise ...
+    assert f.algo.exploration_noise_end_fraction == 0.5  # ... in the run's first half, then white
     assert p.algo.exploration_noise_exponent == 0.0  # ... where the paper's is white
     assert f.networks.actor_units == p.networks.actor_units
     assert f.networks.goal_frame_features  # goal-frame input features ...
@@ -147,8 +148,12 @@ def test_coloured_noise_needs_the_numpy_sampler(other):
     fast = preset("fast")
     with pytest.raises(ValueError, match="exploration_noise_exponent colours the numpy sampler") as refused:
         apply_overrides(fast, [other])  # fast's pink noise with either of them
-    assert "set algo.exploration_noise_exponent=0 too" in str(refused.value)  # says what to do
-    white = apply_overrides(fast, ["algo.exploration_noise_exponent=0", other])
+    assert "set algo.exploration_noise_exponent=0 and algo.exploration_noise_end_fraction=1 too" in str(
+        refused.value
+    )  # says what to do
+    white = apply_overrides(
+        fast, ["algo.exploration_noise_exponent=0", "algo.exploration_noise_end_fraction=1", other]
+    )
     assert white.algo.exploration_noise_exponent == 0
 
 
@@ -172,10 +177,13 @@ def test_goals_beside_the_obstacle_are_off_in_the_presets_and_need_a_band_inside
 
 
 def test_coloured_noise_may_end_part_way():
-    """fast's pink noise may give way to white for the run's end; 1, the default, never does."""
-    assert preset("fast").algo.exploration_noise_end_fraction == 1.0
-    half = apply_overrides(preset("fast"), ["algo.exploration_noise_end_fraction=0.5"])
-    assert half.algo.exploration_noise_end_fraction == 0.5 and half.algo.exploration_noise_exponent == 1.0
+    """fast's pink noise gives way to white half way; 1 never does, 0 from the start."""
+    assert preset("fast").algo.exploration_noise_end_fraction == 0.5
+    throughout = apply_overrides(preset("fast"), ["algo.exploration_noise_end_fraction=1"])
+    assert (
+        throughout.algo.exploration_noise_end_fraction == 1
+        and throughout.algo.exploration_noise_exponent == 1.0
+    )
     at_once = apply_overrides(preset("fast"), ["algo.exploration_noise_end_fraction=0"])
     assert at_once.algo.exploration_noise_end_fraction == 0
 

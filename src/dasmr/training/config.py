@@ -361,7 +361,8 @@ def validate(config: RunConfig) -> None:
         raise ValueError(
             "algo.exploration_noise_exponent colours the numpy sampler's noise: it needs "
             "algo.numpy_exploration=true and algo.exploration_hold_steps=1 (SBX's held noise replaces it); "
-            "for held noise or SBX's sampler set algo.exploration_noise_exponent=0 too (fast sets 1)"
+            "for held noise or SBX's sampler set algo.exploration_noise_exponent=0 and "
+            "algo.exploration_noise_end_fraction=1 too (fast sets 1 and 0.5)"
         )
     if a.batch_size > a.buffer_size:
         raise ValueError(f"algo.batch_size ({a.batch_size}) exceeds algo.buffer_size ({a.buffer_size})")

@@ -110,6 +110,13 @@ def fast() -> RunConfig:
       91.7 / 93.0 %) against 93 / 96, 94 / 99 and 87 / 92 % with batch 256 (91.3 / 95.7 %;
       rows 111-113); seed 9 at 95 / 99 % against 94 / 98 % (row 114): over the four seeds
       92.5 / 94.5 % against 92.0 / 96.25 %.
+    * white exploration noise from 250k on (``algo.exploration_noise_end_fraction`` 0.5): the
+      first half, where pink noise gets the run to take off, is unchanged, and the second half
+      samples a fresh Gaussian per step. Forks of one 250k checkpoint, one continued pink and one
+      white, side by side: seeds 7 and 9527 of this preset kept 90 / 97 and 95 / 99 % white
+      against 86 / 96 and 93 / 98 % pink (rows 126 and 129, 130-131 of docs/training.md); with
+      the session-28 preset's seeds 9527, 5 and 8 (rows 92-97) white is level or ahead on the seen
+      goals in all five pairs, +1.8 / +1.2 points on average.
     """
     return RunConfig(
         algo=AlgoConfig(
@@ -124,6 +131,7 @@ def fast() -> RunConfig:
             greedy_episode_share=0.3,
             greedy_episode_start_fraction=0.5,
             exploration_noise_exponent=1.0,
+            exploration_noise_end_fraction=0.5,
         ),
         her=HerConfig(relabelled_success_terminates=True),
         networks=NetworkConfig(critic_units=(256, 256), goal_frame_features=True),
