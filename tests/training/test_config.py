@@ -132,6 +132,10 @@ def test_overrides_are_typed():
         ("algo.exploration_noise_end_fraction=0.5", "exponent is 0 \\(white\\)"),
         ('algo.target_entropy_late="low"', "target_entropy_late must be a number"),
         ("algo.target_entropy_late=true", "target_entropy_late must be a number"),
+        ("algo.gamma_late=1.5", re.escape("gamma_late must be a discount factor in (0, 1]")),
+        ("algo.gamma_late=0", re.escape("gamma_late must be a discount factor in (0, 1]")),
+        ("algo.gamma_late=true", "gamma_late must be a number"),
+        ("algo.gamma_late_start_fraction=1", "gamma_late_start_fraction must lie in"),
         ("networks.obstacle_distance_features=true", "set networks.goal_frame_features=true as well"),
         ("training_goals.near_obstacle_share=1.5", re.escape("near_obstacle_share must lie in [0, 1]")),
         ("training_goals.near_obstacle_start_fraction=1", "near_obstacle_start_fraction must lie in"),
@@ -209,6 +213,7 @@ SHARES = [
     "algo.greedy_episode_share",
     "algo.greedy_episode_start_fraction",
     "algo.target_entropy_late_start_fraction",
+    "algo.gamma_late_start_fraction",
 ]
 
 

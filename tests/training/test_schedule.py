@@ -10,6 +10,7 @@ from dasmr.training.config import AlgoConfig
 from dasmr.training.schedule import (
     LinearAnneal,
     exploration_noise_end_step,
+    gamma_late_step,
     greedy_episode_start_step,
     learning_rate_schedule,
     step_size_at,
@@ -62,3 +63,10 @@ def test_the_late_entropy_target_starts_at_its_share_of_the_run():
     late = AlgoConfig(total_timesteps=500_000, target_entropy_late=-4.0)
     assert target_entropy_late_step(late) == 250_000
     assert target_entropy_late_step(replace(late, target_entropy_late_start_fraction=0.8)) == 400_000
+
+
+def test_the_late_discount_starts_at_its_share_of_the_run():
+    assert gamma_late_step(AlgoConfig(total_timesteps=500_000)) is None  # gamma throughout
+    late = AlgoConfig(total_timesteps=500_000, gamma_late=0.997)
+    assert gamma_late_step(late) == 250_000
+    assert gamma_late_step(replace(late, gamma_late_start_fraction=0.8)) == 400_000

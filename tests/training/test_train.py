@@ -322,6 +322,47 @@ def test_a_late_entropy_target_steers_the_coefficient_from_its_step(tmp_path, mo
     assert coefficients["late"] < coefficients["plain"]
 
 
+def test_a_late_discount_reaches_the_critic_update_from_its_step(tmp_path, monkeypatch):
+    """Update phases before the late step hand SBX's jitted update the model's gamma (0.99) as
+    their discounts, those from it on ``gamma_late``; a resume may switch it on; the saved model
+    keeps its own gamma, and the config records both."""
+    from sbx import CrossQ
+
+    discounts: list[tuple[int, float, float]] = []
+    sbx_jitted = CrossQ._train
+
+    def recording(self, *args, **kwargs):
+        data = args[2]
+        values = np.unique(np.asarray(data.discounts))
+        assert values.size == 1  # one discount for the whole phase
+        discounts.append((self.num_timesteps, float(self.gamma), float(values[0])))
+        return sbx_jitted(*args, **kwargs)
+
+    # SBX calls its static jitted update as self._train(...): a plain function here sees self.
+    monkeypatch.setattr(CrossQ, "_train", recording)
+    run_dir = tmp_path / "run"
+    train(apply_overrides(smoke(), ["algo.total_timesteps=400"]), run_dir, progress=False)
+    assert discounts and {round(d, 6) for _, _, d in discounts} == {0.99}
+    discounts.clear()
+    train(
+        None,
+        run_dir,
+        resume=True,
+        progress=False,
+        total_timesteps=800,
+        overrides=["algo.gamma_late=0.997", "algo.gamma_late_start_fraction=0.625"],
+    )
+    assert discounts
+    for step, gamma, discount in discounts:
+        assert step >= 400
+        assert gamma == pytest.approx(0.997 if step >= 500 else 0.99)
+        assert discount == pytest.approx(gamma)
+    assert {round(d, 6) for _, _, d in discounts} == {0.99, 0.997}
+    assert load_run_model(run_dir).gamma == pytest.approx(0.99)
+    config = load_run_config(run_dir)
+    assert (config.algo.gamma, config.algo.gamma_late) == (0.99, 0.997)
+
+
 def _step_sizes(model) -> tuple[float, float]:
     return tuple(
         float(state.opt_state.hyperparams["learning_rate"])

@@ -32,46 +32,59 @@ def _injectable_adam() -> dict[str, Any]:
     }
 
 
-class LateEntropyTarget:
-    """Mixin for SBX's SAC and CrossQ: from ``target_entropy_late_step`` on, every update phase
-    steers the learned entropy coefficient to ``target_entropy_late`` instead of the target the
-    model was built with. SBX passes ``self.target_entropy`` to its jitted update as a traced
-    value, so switching it costs no recompile. Both attributes are set by ``train()`` from the
-    config and never saved: the model keeps its own target, and a model loaded elsewhere trains
-    with that one."""
+class LateUpdateSettings:
+    """Mixin for SBX's SAC and CrossQ: from a step on, every update phase uses a late entropy
+    target (``target_entropy_late``, steering the learned entropy coefficient) and a late discount
+    factor (``gamma_late``) instead of those the model was built with. SBX passes
+    ``self.target_entropy`` and ``self.gamma`` (as its array of discounts) to its jitted update as
+    traced values, so a switch costs no recompile. The attributes are set by ``train()`` from the
+    config and never saved: the model keeps its own target and discount, and a model loaded
+    elsewhere trains with those."""
 
     target_entropy_late: float | None = None
     """[nats] The late target; None: the model's own ``target_entropy`` throughout."""
     target_entropy_late_step: int | None = None
     """Environment step from which updates use ``target_entropy_late``."""
-    _LATE_ENTROPY_UNSAVED = ("target_entropy_late", "target_entropy_late_step")
+    gamma_late: float | None = None
+    """The late discount factor; None: the model's own ``gamma`` throughout."""
+    gamma_late_step: int | None = None
+    """Environment step from which updates use ``gamma_late``."""
+    _LATE = (
+        ("target_entropy", "target_entropy_late", "target_entropy_late_step"),
+        ("gamma", "gamma_late", "gamma_late_step"),
+    )
+    """(model attribute, its late value, the step the late value starts at)."""
     # Provided by the SB3 algorithm class this is mixed into.
     num_timesteps: int
     target_entropy: float
+    gamma: float
 
     def train(self, gradient_steps: int, batch_size: int) -> None:
-        """SBX's update phase, with the entropy target that applies at this step."""
-        target = self.target_entropy
-        late, start = self.target_entropy_late, self.target_entropy_late_step
-        if late is not None and start is not None and self.num_timesteps >= start:
-            self.target_entropy = late
+        """SBX's update phase, with the entropy target and discount that apply at this step."""
+        own = {name: getattr(self, name) for name, _, _ in self._LATE}
+        for name, late_name, start_name in self._LATE:
+            late, start = getattr(self, late_name), getattr(self, start_name)
+            if late is not None and start is not None and self.num_timesteps >= start:
+                setattr(self, name, late)
         try:
             super().train(gradient_steps, batch_size)  # type: ignore[misc]
         finally:
-            self.target_entropy = target  # what the model saves stays its own
+            for name, value in own.items():  # what the model saves stays its own
+                setattr(self, name, value)
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), *self._LATE_ENTROPY_UNSAVED]  # type: ignore[misc]
+        late = [name for _, *names in self._LATE for name in names]
+        return [*super()._excluded_save_params(), *late]  # type: ignore[misc]
 
 
-class ExploringCrossQ(NumpyExploration, LateEntropyTarget, CrossQ):
+class ExploringCrossQ(NumpyExploration, LateUpdateSettings, CrossQ):
     """SBX's CrossQ drawing its exploration actions in numpy (:class:`NumpyExploration`), with a
-    late entropy target (:class:`LateEntropyTarget`)."""
+    late entropy target and discount (:class:`LateUpdateSettings`)."""
 
 
-class ExploringSAC(NumpyExploration, LateEntropyTarget, SAC):
+class ExploringSAC(NumpyExploration, LateUpdateSettings, SAC):
     """SBX's SAC drawing its exploration actions in numpy (:class:`NumpyExploration`), with a
-    late entropy target (:class:`LateEntropyTarget`)."""
+    late entropy target and discount (:class:`LateUpdateSettings`)."""
 
 
 TRAINING_ALGORITHMS: dict[str, type[OffPolicyAlgorithm]] = {"crossq": ExploringCrossQ, "sac": ExploringSAC}

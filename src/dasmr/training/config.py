@@ -91,6 +91,18 @@ class AlgoConfig:
     """Transitions per gradient step."""
     gamma: float = 0.99
     """Discount factor."""
+    gamma_late: float | None = None
+    """Discount factor of the update phases from ``gamma_late_start_fraction`` of the run on, in
+    place of ``gamma``; null: ``gamma`` throughout. Why: under the sparse reward, reaching a goal
+    ``a`` steps away beats never reaching it by ``gamma^a (1/(1-gamma) + 1)``: with 0.995, 27 on a
+    scale of -200 at 400 steps, 10 at 600, so the critics hardly tell a long manoeuvre beside the
+    obstacle from stopping short (docs/training.md, "What a collision costs"); 0.997 makes those
+    100 and 55 on a scale of -333. A larger gamma from the start was worse on the paper task at
+    100k steps (rows 7-8), so this raises it only once the run has taken off. A resumed run may
+    change it (``--set``)."""
+    gamma_late_start_fraction: float = 0.5
+    """[share of ``total_timesteps``, 0 to 1) Where ``gamma_late`` takes over: the first update
+    phase at or after this step uses it."""
     learning_starts: int = 1_000
     """Steps of random actions before the first update; with HER it must exceed one episode."""
     train_freq: int = 1
@@ -324,6 +336,12 @@ def validate(config: RunConfig) -> None:
         )
     if not 0.0 < a.gamma <= 1.0:
         raise ValueError(f"algo.gamma must lie in (0, 1], got {a.gamma}")
+    _require_share("algo.gamma_late_start_fraction", a.gamma_late_start_fraction)
+    late_gamma = a.gamma_late
+    if late_gamma is not None and (
+        isinstance(late_gamma, bool) or not isinstance(late_gamma, int | float) or not 0.0 < late_gamma <= 1.0
+    ):
+        raise ValueError(f"algo.gamma_late must be a discount factor in (0, 1] or null, got {late_gamma!r}")
     if a.learning_starts < 0:
         raise ValueError(f"algo.learning_starts must be >= 0, got {a.learning_starts}")
     _validate_training_goals(config)

@@ -67,6 +67,15 @@ def exploration_noise_end_step(algo: AlgoConfig) -> int | None:
     return round(algo.exploration_noise_end_fraction * algo.total_timesteps)
 
 
+def gamma_late_step(algo: AlgoConfig) -> int | None:
+    """The environment step from which updates discount with ``gamma_late``:
+    ``gamma_late_start_fraction`` of the run's ``total_timesteps``; None where ``gamma`` holds
+    throughout."""
+    if algo.gamma_late is None:
+        return None
+    return round(algo.gamma_late_start_fraction * algo.total_timesteps)
+
+
 def target_entropy_late_step(algo: AlgoConfig) -> int | None:
     """The environment step from which updates steer the entropy coefficient to
     ``target_entropy_late``: ``target_entropy_late_start_fraction`` of the run's

@@ -33,6 +33,7 @@ from dasmr.training.rundir import (
 )
 from dasmr.training.schedule import (
     exploration_noise_end_step,
+    gamma_late_step,
     greedy_episode_start_step,
     learning_rate_schedule,
     target_entropy_late_step,
@@ -135,7 +136,8 @@ def train(
     progress CSV continuing where the checkpoint left them. With ``total_timesteps`` a resumed
     run (finished or not) trains on to that many steps; ``overrides`` (``section.field=value``)
     may change its learning-rate schedule, its share of greedy episodes, where coloured noise
-    ends and its late entropy target (:data:`~dasmr.training.rundir.RESUME_SETTINGS`);
+    ends, its late entropy target and its late discount factor
+    (:data:`~dasmr.training.rundir.RESUME_SETTINGS`);
     config.json records both.
     """
     # 1. The run directory and the resolved config.
@@ -192,6 +194,8 @@ def train(
     model.exploration_noise_end_step = exploration_noise_end_step(config.algo)
     model.target_entropy_late = config.algo.target_entropy_late
     model.target_entropy_late_step = target_entropy_late_step(config.algo)
+    model.gamma_late = config.algo.gamma_late
+    model.gamma_late_step = gamma_late_step(config.algo)
 
     # 4. Callbacks: episode log, checkpoints, validation (of the actor and, if asked, its moving
     # average, restored with the checkpoint), progress bar, clean stop on Ctrl-C.
