@@ -99,7 +99,9 @@ class AlgoConfig:
     obstacle from stopping short (docs/training.md, "What a collision costs"); 0.997 makes those
     100 and 55 on a scale of -333. A larger gamma from the start was worse on the paper task at
     100k steps (rows 7-8), so this raises it only once the run has taken off. A resumed run may
-    change it (``--set``)."""
+    change it (``--set``). 0.997 from 250k on two forks (session 45, rows 153-154): seed 7's
+    critics diverged (final model 18 / 16 %), seed 9527 level with its control; off in every
+    preset."""
     gamma_late_start_fraction: float = 0.5
     """[share of ``total_timesteps``, 0 to 1) Where ``gamma_late`` takes over: the first update
     phase at or after this step uses it."""
