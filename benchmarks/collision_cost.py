@@ -30,9 +30,9 @@ import numpy as np
 
 from dasmr.envs.config import EnvConfig
 from dasmr.envs.reward import reward_terms
-from dasmr.envs.success import goal_reached
 from dasmr.evaluation.episode import EpisodeRecord
 from dasmr.evaluation.evaluate import load_goal_set
+from dasmr.evaluation.metrics import first_arrival
 from dasmr.training.presets import fast
 
 
@@ -61,7 +61,7 @@ def main() -> None:
         for e in episodes:
             if not e.collision.any():
                 continue
-            arrival = _first_arrival(e)
+            arrival = first_arrival(e)
             cost = _collision_cost(e, config, args.gamma, arrival)
             goal = f"({float(e.goal[0]):.2f}, {float(e.goal[1]):.2f})"
             first = int(np.flatnonzero(e.collision)[0])
@@ -83,12 +83,6 @@ def main() -> None:
             f"median break-even delay {np.median(delays):.0f} steps (gamma {args.gamma})"
         )
     print(f"{never} collided episodes never arrived")
-
-
-def _first_arrival(e: EpisodeRecord) -> int | None:
-    """Index of the first step whose resulting state lies within d_th, or None."""
-    hits = np.flatnonzero(goal_reached(e.distance[1:], e.distance_threshold_m))
-    return int(hits[0]) if hits.size else None
 
 
 def _collision_cost(e: EpisodeRecord, config: EnvConfig, gamma: float, arrival: int | None) -> float:

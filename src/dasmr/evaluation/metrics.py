@@ -38,17 +38,20 @@ GOAL_SIDES = ("ahead", "beside", "behind")
 """Where the goal lies in the robot's frame: bearing under 45 deg, 45-135 deg, over 135 deg."""
 
 
+def first_arrival(e: EpisodeRecord) -> int | None:
+    """Index of the first step whose resulting state lies within d_th (collided or not), or None."""
+    hits = np.flatnonzero(goal_reached(e.distance[1:], e.distance_threshold_m))
+    return int(hits[0]) if hits.size else None
+
+
 def success_step(e: EpisodeRecord) -> int | None:
     """The first step at which the episode succeeded, or None if it never did."""
-    reached = goal_reached(e.distance[1:], e.distance_threshold_m)
-    collided = np.cumsum(e.collision) > 0
-    left = np.cumsum(e.out_of_bounds) > 0
-    hits = np.flatnonzero(reached)
-    if hits.size == 0:
-        return None
     # Only the first arrival counts: if a collision spoilt it, it spoils every later one too.
-    t = int(hits[0])
-    return t + 1 if is_success(True, bool(collided[t]), bool(left[t])) else None
+    t = first_arrival(e)
+    if t is None:
+        return None
+    collided, left = bool(e.collision[: t + 1].any()), bool(e.out_of_bounds[: t + 1].any())
+    return t + 1 if is_success(True, collided, left) else None
 
 
 def succeeded(e: EpisodeRecord) -> bool:
