@@ -136,6 +136,10 @@ def test_overrides_are_typed():
         ("algo.gamma_late=0", re.escape("gamma_late must be a discount factor in (0, 1]")),
         ("algo.gamma_late=true", "gamma_late must be a number"),
         ("algo.gamma_late_start_fraction=1", "gamma_late_start_fraction must lie in"),
+        ("her.n_sampled_goal_late=0", "n_sampled_goal_late must be a positive integer or null"),
+        ("her.n_sampled_goal_late=2.5", "n_sampled_goal_late must be an integer"),
+        ("her.n_sampled_goal_late=true", "n_sampled_goal_late must be an integer"),
+        ("her.n_sampled_goal_late_start_fraction=1", "n_sampled_goal_late_start_fraction must lie in"),
         ("networks.obstacle_distance_features=true", "set networks.goal_frame_features=true as well"),
         ("training_goals.near_obstacle_share=1.5", re.escape("near_obstacle_share must lie in [0, 1]")),
         ("training_goals.near_obstacle_start_fraction=1", "near_obstacle_start_fraction must lie in"),
@@ -206,6 +210,20 @@ def test_the_end_of_coloured_noise_is_a_share_up_to_one(value):
         replace(config, algo=replace(config.algo, exploration_noise_end_fraction=value))
 
 
+def test_a_late_number_of_relabelled_goals_needs_her():
+    message = "her.n_sampled_goal_late changes HER's sampling, which is off"
+    with pytest.raises(ValueError, match=re.escape(message)):
+        apply_overrides(preset("baseline"), ["her.n_sampled_goal_late=8"])
+
+
+@pytest.mark.parametrize("value", [True, 2.5, 0])
+def test_a_late_number_of_relabelled_goals_built_in_python_is_checked(value):
+    config = preset("fast")
+    message = "her.n_sampled_goal_late must be a positive integer or null"
+    with pytest.raises(ValueError, match=re.escape(message)):
+        replace(config, her=replace(config.her, n_sampled_goal_late=value))
+
+
 SHARES = [
     "algo.learning_rate_anneal_start_fraction",
     "validation.average_start_fraction",
@@ -214,6 +232,7 @@ SHARES = [
     "algo.greedy_episode_start_fraction",
     "algo.target_entropy_late_start_fraction",
     "algo.gamma_late_start_fraction",
+    "her.n_sampled_goal_late_start_fraction",
 ]
 
 

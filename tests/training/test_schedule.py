@@ -6,13 +6,14 @@ from dataclasses import replace
 
 import pytest
 
-from dasmr.training.config import AlgoConfig
+from dasmr.training.config import AlgoConfig, HerConfig
 from dasmr.training.schedule import (
     LinearAnneal,
     exploration_noise_end_step,
     gamma_late_step,
     greedy_episode_start_step,
     learning_rate_schedule,
+    n_sampled_goal_late_step,
     step_size_at,
     target_entropy_late_step,
 )
@@ -70,3 +71,11 @@ def test_the_late_discount_starts_at_its_share_of_the_run():
     late = AlgoConfig(total_timesteps=500_000, gamma_late=0.997)
     assert gamma_late_step(late) == 250_000
     assert gamma_late_step(replace(late, gamma_late_start_fraction=0.8)) == 400_000
+
+
+def test_the_late_number_of_relabelled_goals_starts_at_its_share_of_the_run():
+    algo = AlgoConfig(total_timesteps=500_000)
+    assert n_sampled_goal_late_step(HerConfig(), algo) is None  # n_sampled_goal throughout
+    late = HerConfig(n_sampled_goal_late=8)
+    assert n_sampled_goal_late_step(late, algo) == 250_000
+    assert n_sampled_goal_late_step(replace(late, n_sampled_goal_late_start_fraction=0.8), algo) == 400_000

@@ -363,6 +363,49 @@ def test_a_late_discount_reaches_the_critic_update_from_its_step(tmp_path, monke
     assert (config.algo.gamma, config.algo.gamma_late) == (0.99, 0.997)
 
 
+def test_a_late_number_of_relabelled_goals_sets_each_batch_from_its_step(tmp_path, monkeypatch):
+    """Batches sampled before the late step relabel SB3's share for the run's 16 goals (60 of the
+    smoke preset's 64), those from it on the share for ``her.n_sampled_goal_late`` (1 goal: 32 of
+    64); a resume may switch it on; the buffer the checkpoint saves keeps its own share."""
+    from sbx import CrossQ
+
+    from dasmr.training.her_buffer import SafetyHerReplayBuffer
+
+    step = [0]
+    relabelled: list[tuple[int, int]] = []
+    sbx_train = CrossQ.train
+    virtual_samples = SafetyHerReplayBuffer._get_virtual_samples
+
+    def noting_the_step(self, gradient_steps, batch_size):
+        step[0] = self.num_timesteps
+        sbx_train(self, gradient_steps, batch_size)
+
+    def recording(self, batch_indices, env_indices, env=None):
+        relabelled.append((step[0], len(batch_indices)))
+        return virtual_samples(self, batch_indices, env_indices, env)
+
+    monkeypatch.setattr(CrossQ, "train", noting_the_step)
+    monkeypatch.setattr(SafetyHerReplayBuffer, "_get_virtual_samples", recording)
+    run_dir = tmp_path / "run"
+    train(apply_overrides(smoke(), ["algo.total_timesteps=400"]), run_dir, progress=False)
+    assert relabelled and {n for _, n in relabelled} == {60}
+    relabelled.clear()
+    train(
+        None,
+        run_dir,
+        resume=True,
+        progress=False,
+        total_timesteps=800,
+        overrides=["her.n_sampled_goal_late=1", "her.n_sampled_goal_late_start_fraction=0.625"],
+    )
+    assert relabelled and all(n == (32 if at >= 500 else 60) for at, n in relabelled)
+    assert {n for _, n in relabelled} == {32, 60}
+    with latest_checkpoint(run_dir).buffer_path.open("rb") as saved:
+        assert pickle.load(saved).her_ratio == pytest.approx(16 / 17)
+    config = load_run_config(run_dir)
+    assert (config.her.n_sampled_goal, config.her.n_sampled_goal_late) == (16, 1)
+
+
 def _step_sizes(model) -> tuple[float, float]:
     return tuple(
         float(state.opt_state.hyperparams["learning_rate"])

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from operator import attrgetter
 from typing import Any
 
 import optax
 from sbx import SAC, CrossQ
+from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from dasmr.training.config import AlgoConfig
@@ -34,12 +36,14 @@ def _injectable_adam() -> dict[str, Any]:
 
 class LateUpdateSettings:
     """Mixin for SBX's SAC and CrossQ: from a step on, every update phase uses a late entropy
-    target (``target_entropy_late``, steering the learned entropy coefficient) and a late discount
-    factor (``gamma_late``) instead of those the model was built with. SBX passes
-    ``self.target_entropy`` and ``self.gamma`` (as its array of discounts) to its jitted update as
-    traced values, so a switch costs no recompile. The attributes are set by ``train()`` from the
-    config and never saved: the model keeps its own target and discount, and a model loaded
-    elsewhere trains with those."""
+    target (``target_entropy_late``, steering the learned entropy coefficient), a late discount
+    factor (``gamma_late``) and a late share of relabelled samples in each batch
+    (``her_ratio_late``, for a HER replay buffer) instead of those the model was built with. SBX
+    passes ``self.target_entropy`` and ``self.gamma`` (as its array of discounts) to its jitted
+    update as traced values, so a switch costs no recompile; SB3's HER buffer reads its
+    ``her_ratio`` at every sample. The attributes are set by ``train()`` from the config and never
+    saved: the model and its buffer keep their own values, and a model loaded elsewhere trains
+    with those."""
 
     target_entropy_late: float | None = None
     """[nats] The late target; None: the model's own ``target_entropy`` throughout."""
@@ -49,28 +53,38 @@ class LateUpdateSettings:
     """The late discount factor; None: the model's own ``gamma`` throughout."""
     gamma_late_step: int | None = None
     """Environment step from which updates use ``gamma_late``."""
+    her_ratio_late: float | None = None
+    """The late share of each batch that HER relabels; None: the buffer's own ``her_ratio``."""
+    her_ratio_late_step: int | None = None
+    """Environment step from which updates sample with ``her_ratio_late``."""
     _LATE = (
         ("target_entropy", "target_entropy_late", "target_entropy_late_step"),
         ("gamma", "gamma_late", "gamma_late_step"),
+        ("replay_buffer.her_ratio", "her_ratio_late", "her_ratio_late_step"),
     )
-    """(model attribute, its late value, the step the late value starts at)."""
+    """(the attribute it replaces, dotted from the model; its late value; the step the late value
+    starts at)."""
     # Provided by the SB3 algorithm class this is mixed into.
     num_timesteps: int
     target_entropy: float
     gamma: float
+    replay_buffer: ReplayBuffer | None
 
     def train(self, gradient_steps: int, batch_size: int) -> None:
-        """SBX's update phase, with the entropy target and discount that apply at this step."""
-        own = {name: getattr(self, name) for name, _, _ in self._LATE}
-        for name, late_name, start_name in self._LATE:
+        """SBX's update phase, with the entropy target, discount and HER share of this step."""
+        replaced: list[tuple[object, str, object]] = []
+        for path, late_name, start_name in self._LATE:
             late, start = getattr(self, late_name), getattr(self, start_name)
             if late is not None and start is not None and self.num_timesteps >= start:
-                setattr(self, name, late)
+                owner_path, _, name = path.rpartition(".")
+                owner = attrgetter(owner_path)(self) if owner_path else self
+                replaced.append((owner, name, getattr(owner, name)))
+                setattr(owner, name, late)
         try:
             super().train(gradient_steps, batch_size)  # type: ignore[misc]
         finally:
-            for name, value in own.items():  # what the model saves stays its own
-                setattr(self, name, value)
+            for owner, name, value in replaced:  # what the model and buffer save stays their own
+                setattr(owner, name, value)
 
     def _excluded_save_params(self) -> list[str]:
         late = [name for _, *names in self._LATE for name in names]
@@ -78,13 +92,13 @@ class LateUpdateSettings:
 
 
 class ExploringCrossQ(NumpyExploration, LateUpdateSettings, CrossQ):
-    """SBX's CrossQ drawing its exploration actions in numpy (:class:`NumpyExploration`), with a
-    late entropy target and discount (:class:`LateUpdateSettings`)."""
+    """SBX's CrossQ drawing its exploration actions in numpy (:class:`NumpyExploration`), with
+    late update settings (:class:`LateUpdateSettings`)."""
 
 
 class ExploringSAC(NumpyExploration, LateUpdateSettings, SAC):
-    """SBX's SAC drawing its exploration actions in numpy (:class:`NumpyExploration`), with a
-    late entropy target and discount (:class:`LateUpdateSettings`)."""
+    """SBX's SAC drawing its exploration actions in numpy (:class:`NumpyExploration`), with
+    late update settings (:class:`LateUpdateSettings`)."""
 
 
 TRAINING_ALGORITHMS: dict[str, type[OffPolicyAlgorithm]] = {"crossq": ExploringCrossQ, "sac": ExploringSAC}

@@ -56,6 +56,16 @@ class HerConfig:
     """How relabelled goals are picked from the episode (Table I: future)."""
     n_sampled_goal: int = 16
     """Relabelled goals per real transition (Table I: 16), i.e. 16/17 of a batch is relabelled."""
+    n_sampled_goal_late: int | None = None
+    """Relabelled goals per real transition from ``n_sampled_goal_late_start_fraction`` of the run
+    on, in place of ``n_sampled_goal``: it sets the share of each batch relabelled (8: 8/9, twice
+    the real goals of 16), not what is stored; null: ``n_sampled_goal`` throughout. Why: 8 goals
+    from the start lifted the weak seed 7 (no failure beyond 0.6 m of the obstacle) and cost
+    seeds 6 and 9 their first halves (session 45, rows 151-156); this keeps the first half's 16.
+    A resumed run may change it (``--set``); off in every preset."""
+    n_sampled_goal_late_start_fraction: float = 0.5
+    """[share of ``algo.total_timesteps``, 0 to 1) Where ``n_sampled_goal_late`` takes over: the
+    first update phase at or after this step samples with it."""
     copy_info_dict: bool = True
     """Store infos so relabelled rewards keep the collision and out-of-bounds penalties."""
     relabel_state_goal: bool = False
@@ -346,6 +356,7 @@ def validate(config: RunConfig) -> None:
         raise ValueError(f"algo.gamma_late must be a discount factor in (0, 1] or null, got {late_gamma!r}")
     if a.learning_starts < 0:
         raise ValueError(f"algo.learning_starts must be >= 0, got {a.learning_starts}")
+    _validate_her_late(config.her)
     _validate_training_goals(config)
     if config.networks.obstacle_distance_features and not config.networks.goal_frame_features:
         raise ValueError(
@@ -440,6 +451,17 @@ def _validate_validation(config: RunConfig) -> None:
             "validation.average_decay keeps an average of the actor for validation, which is off "
             "(validation.every_steps = 0): set every_steps, or average_decay to null"
         )
+
+
+def _validate_her_late(her: HerConfig) -> None:
+    _require_share("her.n_sampled_goal_late_start_fraction", her.n_sampled_goal_late_start_fraction)
+    late = her.n_sampled_goal_late
+    if late is None:
+        return
+    if isinstance(late, bool) or not isinstance(late, int) or late <= 0:
+        raise ValueError(f"her.n_sampled_goal_late must be a positive integer or null (off), got {late!r}")
+    if not her.enabled:
+        raise ValueError("her.n_sampled_goal_late changes HER's sampling, which is off (her.enabled=false)")
 
 
 def _validate_training_goals(config: RunConfig) -> None:

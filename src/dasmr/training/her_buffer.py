@@ -77,6 +77,12 @@ class RewardFlagStore:
         return store
 
 
+def her_ratio(n_sampled_goal: int) -> float:
+    """The share of each batch SB3's HER buffer relabels for ``n_sampled_goal`` relabelled goals
+    per real transition (its own formula: one real transition for every ``n_sampled_goal``)."""
+    return 1.0 - 1.0 / (n_sampled_goal + 1)
+
+
 class SafetyHerReplayBuffer(HerReplayBuffer):
     """HerReplayBuffer storing only ``REWARD_INFO_KEYS`` of each info (when copy_info_dict, in a
     :class:`RewardFlagStore`),

@@ -1,6 +1,7 @@
 """What a run's config schedules by environment step: the learning rate (a constant rate, as in
 Table I, or a linear anneal), where greedy training episodes begin and where coloured exploration
-noise ends, and where the late entropy target takes over.
+noise ends, and where the late entropy target, discount factor and number of relabelled goals take
+over.
 
 Pure Python on the config, so that run-directory code (the resume checks in
 :mod:`dasmr.training.rundir`) can read a run's step size without importing JAX or SBX."""
@@ -9,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from dasmr.training.config import AlgoConfig
+from dasmr.training.config import AlgoConfig, HerConfig
 
 
 @dataclass(frozen=True)
@@ -67,19 +68,28 @@ def exploration_noise_end_step(algo: AlgoConfig) -> int | None:
     return round(algo.exploration_noise_end_fraction * algo.total_timesteps)
 
 
-def gamma_late_step(algo: AlgoConfig) -> int | None:
-    """The environment step from which updates discount with ``gamma_late``:
-    ``gamma_late_start_fraction`` of the run's ``total_timesteps``; None where ``gamma`` holds
-    throughout."""
-    if algo.gamma_late is None:
+def late_step(late_value: object, start_fraction: float, algo: AlgoConfig) -> int | None:
+    """The environment step from which a late setting replaces its run-long value:
+    ``start_fraction`` of the run's ``total_timesteps``; None where the setting is off
+    (``late_value`` None)."""
+    if late_value is None:
         return None
-    return round(algo.gamma_late_start_fraction * algo.total_timesteps)
+    return round(start_fraction * algo.total_timesteps)
+
+
+def gamma_late_step(algo: AlgoConfig) -> int | None:
+    """The environment step from which updates discount with ``gamma_late``; None where
+    ``gamma`` holds throughout."""
+    return late_step(algo.gamma_late, algo.gamma_late_start_fraction, algo)
 
 
 def target_entropy_late_step(algo: AlgoConfig) -> int | None:
     """The environment step from which updates steer the entropy coefficient to
-    ``target_entropy_late``: ``target_entropy_late_start_fraction`` of the run's
-    ``total_timesteps``; None where ``target_entropy`` holds throughout."""
-    if algo.target_entropy_late is None:
-        return None
-    return round(algo.target_entropy_late_start_fraction * algo.total_timesteps)
+    ``target_entropy_late``; None where ``target_entropy`` holds throughout."""
+    return late_step(algo.target_entropy_late, algo.target_entropy_late_start_fraction, algo)
+
+
+def n_sampled_goal_late_step(her: HerConfig, algo: AlgoConfig) -> int | None:
+    """The environment step from which HER samples with ``her.n_sampled_goal_late``; None where
+    ``her.n_sampled_goal`` holds throughout."""
+    return late_step(her.n_sampled_goal_late, her.n_sampled_goal_late_start_fraction, algo)

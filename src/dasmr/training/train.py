@@ -20,7 +20,7 @@ from dasmr.training.averaging import ActorAverage
 from dasmr.training.callbacks import Checkpointer, EpisodeLogger, ProgressBar, StopOnSignal, Validator
 from dasmr.training.checkpoint import latest_checkpoint
 from dasmr.training.config import RunConfig, auto_or_number
-from dasmr.training.her_buffer import SafetyHerReplayBuffer
+from dasmr.training.her_buffer import SafetyHerReplayBuffer, her_ratio
 from dasmr.training.monitor import CSV_NAME, EpisodeLog
 from dasmr.training.networks import goal_frame_policy_kwargs
 from dasmr.training.rundir import (
@@ -36,6 +36,7 @@ from dasmr.training.schedule import (
     gamma_late_step,
     greedy_episode_start_step,
     learning_rate_schedule,
+    n_sampled_goal_late_step,
     target_entropy_late_step,
 )
 from dasmr.training.training_goals import near_obstacle_goals
@@ -136,7 +137,7 @@ def train(
     progress CSV continuing where the checkpoint left them. With ``total_timesteps`` a resumed
     run (finished or not) trains on to that many steps; ``overrides`` (``section.field=value``)
     may change its learning-rate schedule, its share of greedy episodes, where coloured noise
-    ends, its late entropy target and its late discount factor
+    ends, its late entropy target, discount factor and number of relabelled goals
     (:data:`~dasmr.training.rundir.RESUME_SETTINGS`);
     config.json records both.
     """
@@ -196,6 +197,9 @@ def train(
     model.target_entropy_late_step = target_entropy_late_step(config.algo)
     model.gamma_late = config.algo.gamma_late
     model.gamma_late_step = gamma_late_step(config.algo)
+    late_goals = config.her.n_sampled_goal_late
+    model.her_ratio_late = her_ratio(late_goals) if late_goals is not None else None
+    model.her_ratio_late_step = n_sampled_goal_late_step(config.her, config.algo)
 
     # 4. Callbacks: episode log, checkpoints, validation (of the actor and, if asked, its moving
     # average, restored with the checkpoint), progress bar, clean stop on Ctrl-C.
