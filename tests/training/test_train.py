@@ -322,6 +322,17 @@ def test_a_late_entropy_target_steers_the_coefficient_from_its_step(tmp_path, mo
     assert coefficients["late"] < coefficients["plain"]
 
 
+def _train_then_resume(run_dir: Path, overrides: list[str], records: list) -> list:
+    """The smoke preset trained to 400 steps into ``run_dir``, then resumed to 800 with
+    ``overrides``: returns what ``records`` held after the first 400 steps, and leaves it holding
+    what the resumed steps added."""
+    train(apply_overrides(smoke(), ["algo.total_timesteps=400"]), run_dir, progress=False)
+    first = list(records)
+    records.clear()
+    train(None, run_dir, resume=True, progress=False, total_timesteps=800, overrides=overrides)
+    return first
+
+
 def test_a_late_discount_reaches_the_critic_update_from_its_step(tmp_path, monkeypatch):
     """Update phases before the late step hand SBX's jitted update the model's gamma (0.99) as
     their discounts, those from it on ``gamma_late``; a resume may switch it on; the saved model
@@ -341,17 +352,9 @@ def test_a_late_discount_reaches_the_critic_update_from_its_step(tmp_path, monke
     # SBX calls its static jitted update as self._train(...): a plain function here sees self.
     monkeypatch.setattr(CrossQ, "_train", recording)
     run_dir = tmp_path / "run"
-    train(apply_overrides(smoke(), ["algo.total_timesteps=400"]), run_dir, progress=False)
-    assert discounts and {round(d, 6) for _, _, d in discounts} == {0.99}
-    discounts.clear()
-    train(
-        None,
-        run_dir,
-        resume=True,
-        progress=False,
-        total_timesteps=800,
-        overrides=["algo.gamma_late=0.997", "algo.gamma_late_start_fraction=0.625"],
-    )
+    late = ["algo.gamma_late=0.997", "algo.gamma_late_start_fraction=0.625"]
+    first = _train_then_resume(run_dir, late, discounts)
+    assert first and {round(d, 6) for _, _, d in first} == {0.99}
     assert discounts
     for step, gamma, discount in discounts:
         assert step >= 400
@@ -387,17 +390,9 @@ def test_a_late_number_of_relabelled_goals_sets_each_batch_from_its_step(tmp_pat
     monkeypatch.setattr(CrossQ, "train", noting_the_step)
     monkeypatch.setattr(SafetyHerReplayBuffer, "_get_virtual_samples", recording)
     run_dir = tmp_path / "run"
-    train(apply_overrides(smoke(), ["algo.total_timesteps=400"]), run_dir, progress=False)
-    assert relabelled and {n for _, n in relabelled} == {60}
-    relabelled.clear()
-    train(
-        None,
-        run_dir,
-        resume=True,
-        progress=False,
-        total_timesteps=800,
-        overrides=["her.n_sampled_goal_late=1", "her.n_sampled_goal_late_start_fraction=0.625"],
-    )
+    late = ["her.n_sampled_goal_late=1", "her.n_sampled_goal_late_start_fraction=0.625"]
+    first = _train_then_resume(run_dir, late, relabelled)
+    assert first and {n for _, n in first} == {60}
     assert relabelled and all(n == (32 if at >= 500 else 60) for at, n in relabelled)
     assert {n for _, n in relabelled} == {32, 60}
     with latest_checkpoint(run_dir).buffer_path.open("rb") as saved:
