@@ -62,7 +62,9 @@ class HerConfig:
     the real goals of 16), not what is stored; null: ``n_sampled_goal`` throughout. Why: 8 goals
     from the start lifted the weak seed 7 (no failure beyond 0.6 m of the obstacle) and cost
     seeds 6 and 9 their first halves (session 45, rows 151-156); this keeps the first half's 16.
-    A resumed run may change it (``--set``); off in every preset."""
+    A resumed run may change it (``--set``). 8 from 250k on two forks (session 46, rows 157-158):
+    seed 7's second half collapsed (kept actor 64 / 70 % against its control's 79 / 90 %), seed
+    9527 level, with more collisions; off in every preset."""
     n_sampled_goal_late_start_fraction: float = 0.5
     """[share of ``algo.total_timesteps``, 0 to 1) Where ``n_sampled_goal_late`` takes over: the
     first update phase at or after this step samples with it."""
@@ -110,8 +112,9 @@ class AlgoConfig:
     100 and 55 on a scale of -333. A larger gamma from the start was worse on the paper task at
     100k steps (rows 7-8), so this raises it only once the run has taken off. A resumed run may
     change it (``--set``). 0.997 from 250k on two forks (session 45, rows 153-154): seed 7's
-    critics diverged (final model 18 / 16 %), seed 9527 level with its control; off in every
-    preset."""
+    critics diverged (final model 18 / 16 %), seed 9527 level with its control; 0.996 on the same
+    forks (session 46, rows 159-160): seed 7 collapsed more slowly (final model 63 / 64 %); off in
+    every preset."""
     gamma_late_start_fraction: float = 0.5
     """[share of ``total_timesteps``, 0 to 1) Where ``gamma_late`` takes over: the first update
     phase at or after this step uses it."""

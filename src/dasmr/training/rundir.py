@@ -79,9 +79,9 @@ RESUME_SETTINGS = (
 """The config fields a resumed run may change (``dasmr train --resume RUN --set ...``): the
 learning-rate schedule, the share of greedy episodes and where they begin, where coloured
 exploration noise ends, the late entropy target, discount factor and number of relabelled goals
-and where they begin, whether validated actors are kept, and the share of training goals beside the obstacle,
-its radius and where it begins, which act on the steps still to come only. Anything else would
-make the checkpoint's buffer, networks or counters those of another run."""
+and where they begin, whether validated actors are kept, and the share of training goals beside
+the obstacle, its radius and where it begins, which act on the steps still to come only. Anything
+else would make the checkpoint's buffer, networks or counters those of another run."""
 
 
 def export_metadata(config: RunConfig, run_dir: Path) -> dict[str, object]:
