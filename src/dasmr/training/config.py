@@ -71,8 +71,11 @@ class HerConfig:
     copy_info_dict: bool = True
     """Store infos so relabelled rewards keep the collision and out-of-bounds penalties."""
     relabel_state_goal: bool = False
-    """Also relabel the goal entries (X_d) of the 16-number state, not only ``desired_goal``
-    (off: SB3's behaviour, which learned better in docs/training.md's comparison)."""
+    """Also relabel the goal entries (X_d) of the 16-number state, not only ``desired_goal``, so
+    every relabelled transition shows the networks one goal (off: SB3's behaviour, which learned
+    better in docs/training.md's early comparisons, on runs that had barely learned). The ``fast``
+    preset with it on, from scratch on four seeds: rows 163-166 of docs/training.md (session 47);
+    off in every preset."""
     relabelled_success_terminates: bool = False
     """A relabelled transition whose next centre is within d_th of its new goal is terminal, as the
     env's own (``env.terminate_on_success``); off: SB3 keeps the stored done and bootstraps on."""
