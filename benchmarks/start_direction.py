@@ -26,6 +26,8 @@ from dasmr.envs.dasmr_env import DASMRGoalEnv
 
 GRID_X_M = np.round(np.arange(-0.6, 0.6 + 1e-9, 0.02), 2)
 """Goal x coordinates scanned along each row [m]."""
+DIRECTION = {-1.0: "back", 0.0: "stop", 1.0: "fwd"}
+"""Which way a speed command of each sign sets off."""
 
 
 def first_speeds(policy: NumpyPolicy, env: DASMRGoalEnv, goal_y_m: float) -> np.ndarray:
@@ -43,9 +45,8 @@ def sign_changes(speeds: np.ndarray) -> list[str]:
     step, and which way the actor sets off on either side ("back/fwd": backwards for the goals
     left of it, forwards for those right of it)."""
     signs = np.sign(speeds)
-    word = {-1.0: "back", 0.0: "stop", 1.0: "fwd"}
     return [
-        f"{GRID_X_M[i]:+.2f} ({word[signs[i]]}/{word[signs[i + 1]]})"
+        f"{GRID_X_M[i]:+.2f} ({DIRECTION[signs[i]]}/{DIRECTION[signs[i + 1]]})"
         for i in np.flatnonzero(signs[:-1] != signs[1:])
     ]
 
@@ -69,7 +70,7 @@ def main() -> None:
             for goal_y_m in args.rows:
                 speeds = first_speeds(policy, env, goal_y_m)
                 flips = sign_changes(speeds)
-                cells.append(", ".join(flips) if flips else f"none ({'fwd' if speeds[0] > 0 else 'back'})")
+                cells.append(", ".join(flips) if flips else f"none ({DIRECTION[np.sign(speeds[0])]})")
             print(f"| {path} | " + " | ".join(cells) + " |")
     finally:
         env.close()
