@@ -1,6 +1,7 @@
 """Where the failures lie: success by the goal's distance to the obstacle, over saved episodes.
 
     python benchmarks/failure_bands.py GOAL_SET_DIR [GOAL_SET_DIR ...] [--edges 0.6 0.8 1.2]
+        [--behind 0.45 0.4]
 
 Each GOAL_SET_DIR is a folder ``dasmr evaluate`` wrote (``.../eval/LABEL/seen``, ``.../unseen``);
 give several (seeds, goal sets) to pool them. Goals are sorted into bands of their distance to
@@ -10,7 +11,10 @@ the failures ended, by the metrics ``dasmr evaluate`` counts: collision, no prog
 0.1 m closer than the start), other (stopped short, stalled or timed out elsewhere); and two
 medians that show how near the obstacle the policy dares to drive: the closest robot-obstacle
 clearance of the band's episodes [m] and the closest the failed ones came to their goal [m].
-Reads saved episodes only; runs no simulator.
+A last row counts the goals behind the obstacle as seen from the start, where the shortest route
+changes direction (``benchmarks/start_direction.py``): at most ``--behind`` HALF_WIDTH [m] to
+either side of the obstacle centre's x and more than DEPTH [m] beyond its y (the start heads +x
+with the obstacle on its +y side). Reads saved episodes only; runs no simulator.
 """
 
 from __future__ import annotations
@@ -32,11 +36,24 @@ def main() -> None:
     )
     parser.add_argument("folders", nargs="+", type=Path, help="goal-set folders written by dasmr evaluate")
     parser.add_argument("--edges", nargs="+", type=float, default=[0.6, 0.8, 1.2], help="band edges [m]")
+    parser.add_argument(
+        "--behind",
+        nargs=2,
+        type=float,
+        default=[0.45, 0.4],
+        metavar=("HALF_WIDTH", "DEPTH"),
+        help="the region behind the obstacle [m]",
+    )
     args = parser.parse_args()
     if sorted(args.edges) != args.edges:
         parser.error(f"--edges must increase, got {args.edges}")
 
+    half_width_m, depth_m = args.behind
+    if half_width_m <= 0 or depth_m <= 0:
+        parser.error(f"--behind needs a positive half width and depth, got {args.behind}")
+
     rows: list[tuple[float, bool, str, float, float]] = []
+    behind: list[bool] = []
     exclusion_m = 0.0
     for folder in args.folders:
         episodes, config = load_goal_set(folder)
@@ -54,6 +71,7 @@ def main() -> None:
             else:
                 kind = "other"
             rows.append((gap, ok, kind, float(e.clearance.min()), float(e.distance.min())))
+            behind.append(abs(float(e.goal[0]) - ox) <= half_width_m and float(e.goal[1]) - oy > depth_m)
 
     if args.edges[0] <= exclusion_m:
         parser.error(
@@ -68,17 +86,23 @@ def main() -> None:
     )
     print("|---|---|---|---|---|---|---|---|---|")
     for low, high in itertools.pairwise(edges):
-        inside = [r for r, g in zip(rows, gaps, strict=True) if low <= g < high]
-        failed = [r for r in inside if not r[1]]
-        kinds = [sum(r[2] == k for r in failed) for k in ("collision", "no progress", "other")]
-        rate = 100.0 * len(failed) / len(inside) if inside else float("nan")
         label = f"{low:.2f}-{high:.2f}" if math.isfinite(high) else f">= {low:.2f}"
-        counts = " | ".join(str(k) for k in kinds)
-        clearance = _median([r[3] for r in inside])
-        reach = _median([r[4] for r in failed])
-        print(f"| {label} | {len(inside)} | {len(failed)} | {rate:.1f} | {counts} | {clearance} | {reach} |")
+        print(_row(label, [r for r, g in zip(rows, gaps, strict=True) if low <= g < high]))
     total_failed = sum(not r[1] for r in rows)
     print(f"| all | {len(rows)} | {total_failed} | {100.0 * total_failed / len(rows):.1f} | | | | | |")
+    label = f"behind: \\|x - x_o\\| <= {half_width_m:.2f}, y - y_o > {depth_m:.2f}"
+    print(_row(label, [r for r, b in zip(rows, behind, strict=True) if b]))
+
+
+def _row(label: str, inside: list[tuple[float, bool, str, float, float]]) -> str:
+    """One table row: the goals ``inside`` a region, their failures by kind and the two medians."""
+    failed = [r for r in inside if not r[1]]
+    kinds = [sum(r[2] == k for r in failed) for k in ("collision", "no progress", "other")]
+    rate = 100.0 * len(failed) / len(inside) if inside else float("nan")
+    counts = " | ".join(str(k) for k in kinds)
+    clearance = _median([r[3] for r in inside])
+    reach = _median([r[4] for r in failed])
+    return f"| {label} | {len(inside)} | {len(failed)} | {rate:.1f} | {counts} | {clearance} | {reach} |"
 
 
 def _median(values: list[float]) -> str:
