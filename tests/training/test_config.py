@@ -52,6 +52,9 @@ def test_fast_keeps_the_papers_task_reward_and_method():
     assert f.algo.exploration_noise_exponent == 1.0  # pink exploration noise ...
     assert f.algo.exploration_noise_end_fraction == 0.5  # ... in the run's first half, then white
     assert p.algo.exploration_noise_exponent == 0.0  # ... where the paper's is white
+    assert f.training_goals.near_obstacle_share == 0.1  # a tenth of the goals beside the obstacle ...
+    assert f.training_goals.near_obstacle_start_fraction == 0.5  # ... in the run's second half
+    assert p.training_goals.near_obstacle_share == 0.0  # ... where the paper's are uniform
     assert f.networks.actor_units == p.networks.actor_units
     assert f.networks.goal_frame_features  # goal-frame input features ...
     assert not p.networks.goal_frame_features  # ... where the paper's networks read the state alone
@@ -172,16 +175,19 @@ def test_obstacle_distances_extend_the_goal_frame_features():
     assert on.networks.obstacle_distance_features and on.networks.goal_frame_features
 
 
-def test_goals_beside_the_obstacle_are_off_in_the_presets_and_need_a_band_inside_the_goal_region():
-    for name in PRESETS:
+def test_goals_beside_the_obstacle_are_fasts_alone_and_need_a_band_inside_the_goal_region():
+    for name in set(PRESETS) - {"fast"}:
         assert preset(name).training_goals.near_obstacle_share == 0.0  # the paper's uniform goals
-    on = apply_overrides(preset("fast"), ["training_goals.near_obstacle_share=1"])  # the band alone
+    on = apply_overrides(preset("paper"), ["training_goals.near_obstacle_share=1"])  # the band alone
     assert on.training_goals.near_obstacle_share == 1.0
-    # A scene whose goal region lies far from the obstacle has no goal beside it: refused up front.
+    # A scene whose goal region lies far from the obstacle has no goal beside it: refused up front,
+    # also for fast, which draws a tenth of its goals there unless told otherwise.
     far = ["env.goal_y_range_m=[1.8, 2.0]", "training_goals.near_obstacle_share=0.2"]
-    with pytest.raises(ValueError, match="choose a larger radius"):
-        apply_overrides(preset("fast"), far)
-    assert apply_overrides(preset("fast"), far[:1]).training_goals.near_obstacle_share == 0.0  # off: no check
+    for name in ("paper", "fast"):
+        with pytest.raises(ValueError, match="choose a larger radius"):
+            apply_overrides(preset(name), far if name == "paper" else far[:1])
+    off = apply_overrides(preset("paper"), far[:1])  # no goals beside the obstacle: nothing to check
+    assert off.training_goals.near_obstacle_share == 0.0
 
 
 def test_coloured_noise_may_end_part_way():

@@ -19,6 +19,7 @@ from dasmr.training.config import (
     LogConfig,
     NetworkConfig,
     RunConfig,
+    TrainingGoalConfig,
     ValidationConfig,
 )
 
@@ -117,6 +118,16 @@ def fast() -> RunConfig:
       against 86 / 96 and 93 / 98 % pink (rows 126 and 129, 130-131 of docs/training.md); with
       the session-28 preset's seeds 9527, 5 and 8 (rows 92-97) white is level or ahead on the seen
       goals in all five pairs, +1.8 / +1.2 points on average.
+    * from 250k on, a tenth of the training episodes get a goal within 0.6 m of the obstacle
+      centre (``training_goals.near_obstacle_share`` 0.1, ``near_obstacle_start_fraction`` 0.5)
+      instead of one from the whole goal region, where about 6 % lie: the band beside the
+      obstacle and the goals straight behind it, where the shortest route changes direction, are
+      where the kept actors failed. Forks of the preset's 250k checkpoints on seeds 7, 9527, 6
+      and 9, each paired with a control continued as the preset was, kept 94 / 93, 92 / 96,
+      96 / 98 and 96 / 97 % against 79 / 90, 91 / 99, 91 / 98 and 96 / 97 % (mean 94.5 / 96.0
+      against 89.25 / 96.0 %; rows 167-168 and 169-172 of docs/training.md); the goals behind
+      the obstacle failed 14 of 110 times against 36. Seed 7's fork collapsed after its kept
+      actor (300k): its final model tests at 41 / 45 %, so ``best_model.zip`` is the one to use.
     """
     return RunConfig(
         algo=AlgoConfig(
@@ -135,6 +146,7 @@ def fast() -> RunConfig:
         ),
         her=HerConfig(relabelled_success_terminates=True),
         networks=NetworkConfig(critic_units=(256, 256), goal_frame_features=True),
+        training_goals=TrainingGoalConfig(near_obstacle_share=0.1, near_obstacle_start_fraction=0.5),
         validation=ValidationConfig(
             every_steps=50_000, start_fraction=0.5, average_decay=0.9998, average_start_fraction=0.5
         ),
