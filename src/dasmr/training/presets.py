@@ -128,6 +128,8 @@ def fast() -> RunConfig:
       against 89.25 / 96.0 %; rows 167-168 and 169-172 of docs/training.md); the goals behind
       the obstacle failed 14 of 110 times against 36. Seed 7's fork collapsed after its kept
       actor (300k): its final model tests at 41 / 45 %, so ``best_model.zip`` is the one to use.
+      Seed 5's main job (row 173) kept 78 / 83 % after a weak first half, its control 88 / 82 %
+      (row 174): over the five pairs 91.2 / 93.4 % against 89.0 / 93.2 %.
     """
     return RunConfig(
         algo=AlgoConfig(
