@@ -184,7 +184,7 @@ def test_goals_beside_the_obstacle_are_fasts_alone_and_need_a_band_inside_the_go
     # also for fast, which draws a tenth of its goals there unless told otherwise.
     far = ["env.goal_y_range_m=[1.8, 2.0]", "training_goals.near_obstacle_share=0.2"]
     for name in ("paper", "fast"):
-        with pytest.raises(ValueError, match="choose a larger radius"):
+        with pytest.raises(ValueError, match=r"choose a larger radius .*near_obstacle_share=0 for uniform"):
             apply_overrides(preset(name), far if name == "paper" else far[:1])
     off = apply_overrides(preset("paper"), far[:1])  # no goals beside the obstacle: nothing to check
     assert off.training_goals.near_obstacle_share == 0.0

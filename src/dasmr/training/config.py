@@ -484,7 +484,13 @@ def _validate_training_goals(config: RunConfig) -> None:
             f"{exclusion:.3f} m (no goal lies closer to the obstacle), got {radius}"
         )
     if g.near_obstacle_share > 0:
-        sample_goal_near_obstacle(config.env, np.random.default_rng(0), radius)  # says if none lies there
+        try:
+            sample_goal_near_obstacle(config.env, np.random.default_rng(0), radius)
+        except ValueError as error:  # no goal lies there: say how to go on, fast draws them by default
+            raise ValueError(
+                f"{error} (training_goals.near_obstacle_radius_m), or set "
+                "training_goals.near_obstacle_share=0 for uniform training goals"
+            ) from error
 
 
 def _require_share(
