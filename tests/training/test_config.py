@@ -183,9 +183,9 @@ def test_goals_beside_the_obstacle_are_fasts_alone_and_need_a_band_inside_the_go
     # A scene whose goal region lies far from the obstacle has no goal beside it: refused up front,
     # also for fast, which draws a tenth of its goals there unless told otherwise.
     far = ["env.goal_y_range_m=[1.8, 2.0]", "training_goals.near_obstacle_share=0.2"]
-    for name in ("paper", "fast"):
+    for name, overrides in (("paper", far), ("fast", far[:1])):
         with pytest.raises(ValueError, match=r"choose a larger radius .*near_obstacle_share=0 for uniform"):
-            apply_overrides(preset(name), far if name == "paper" else far[:1])
+            apply_overrides(preset(name), overrides)
     off = apply_overrides(preset("paper"), far[:1])  # no goals beside the obstacle: nothing to check
     assert off.training_goals.near_obstacle_share == 0.0
 
