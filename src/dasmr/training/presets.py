@@ -129,7 +129,10 @@ def fast() -> RunConfig:
       the obstacle failed 14 of 110 times against 36. Seed 7's fork collapsed after its kept
       actor (300k): its final model tests at 41 / 45 %, so ``best_model.zip`` is the one to use.
       Seed 5's main job (row 173) kept 78 / 83 % after a weak first half, its control 88 / 82 %
-      (row 174): over the five pairs 91.2 / 93.4 % against 89.0 / 93.2 %.
+      (row 174). With seeds 8, 10, 11 and 12 from scratch and their controls (rows 175-182),
+      nine pairs give 90.4 / 93.6 % against 89.1 / 93.6 %, collisions 1.2 / 0.4 % against
+      1.4 / 1.2 %, and 53 failures behind the obstacle against 69: the setting stays for the
+      collisions and the goals behind the obstacle; its gain in SR is within the seeds' spread.
     """
     return RunConfig(
         algo=AlgoConfig(
