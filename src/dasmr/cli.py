@@ -183,14 +183,22 @@ def _reproduce(args: argparse.Namespace) -> int:
     from dasmr.training.config import apply_overrides
     from dasmr.training.presets import preset
 
+    if args.seeds and any(item.startswith("algo.seed=") for item in args.set):
+        raise ValueError("--seeds gives every run its seed: leave out --set algo.seed=N")
     config = apply_overrides(preset(args.preset), args.set)
     report = reproduce(
-        config, Path(args.out or f"reports/{args.preset}"), args.episodes, progress=not args.no_progress
+        config,
+        Path(args.out or f"reports/{args.preset}"),
+        args.episodes,
+        progress=not args.no_progress,
+        seeds=args.seeds or (),
     )
     if not report.finished:
         print(f"training stopped; run the same command again to resume ({report.folder})")
         return 130
     print(report.table)
+    if args.seeds:
+        print(f"kept {report.kept_run} of seeds {', '.join(map(str, args.seeds))} (population.json)")
     print(f"report written to {report.folder}")
     return 0
 
@@ -332,6 +340,14 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--set", action="append", default=[], metavar="SECTION.FIELD=VALUE")
     q.add_argument("--episodes", type=int, default=100, help="episodes per goal set")
     q.add_argument("--out", help="report directory (default: reports/<preset>)")
+    q.add_argument(
+        "--seeds",
+        type=int,
+        nargs="+",
+        metavar="SEED",
+        help="train one run per seed side by side (one group of CPU cores each) and report the "
+        "one that validated best, e.g. --seeds 9527 5 on a 2-core machine",
+    )
     q.add_argument("--no-progress", action="store_true")
     q.set_defaults(func=_reproduce)
     return parser

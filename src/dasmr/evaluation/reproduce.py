@@ -4,11 +4,13 @@ The report directory holds the run (``run/``), the evaluation of its final model
 validated one (``eval/``, with Table II as ``table.md``), the training curves (``curves.png``) and
 a trajectory figure of the best model's first unseen episodes (``trajectories.png``). An
 interrupted reproduction continues with the same command: the run resumes from its newest
-checkpoint.
+checkpoint. With several seeds (``--seeds``) one run per seed trains side by side and the
+report is the one that validated best.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,6 +19,7 @@ from dasmr.evaluation.evaluate import load_goal_set
 from dasmr.plotting.curves import plot_curves
 from dasmr.plotting.trajectories import plot_episodes
 from dasmr.training.config import RunConfig
+from dasmr.training.population import select_member, train_population, write_selection
 from dasmr.training.rundir import CONFIG, load_run_config
 from dasmr.training.train import train
 from dasmr.training.validation_log import BEST_MODEL
@@ -29,27 +32,49 @@ class Report:
     folder: Path
     table: str
     finished: bool
+    kept_run: Path | None = None
+    """The run reported (with ``seeds``: the member that validated best)."""
 
 
-def reproduce(config: RunConfig, folder: Path, episodes: int = 100, progress: bool = True) -> Report:
-    """Train (or resume) into ``folder/run``, then evaluate and draw into ``folder``."""
+def reproduce(
+    config: RunConfig,
+    folder: Path,
+    episodes: int = 100,
+    progress: bool = True,
+    seeds: Sequence[int] = (),
+) -> Report:
+    """Train (or resume) into ``folder/run``, then evaluate and draw into ``folder``.
+
+    ``seeds`` (two or more): train one run per seed side by side instead, one group of CPU cores
+    each, into ``folder/run-s<seed>`` (:mod:`dasmr.training.population`), and report the run
+    whose best actor validated best; ``population.json`` records every member's validation.
+    """
     folder = Path(folder)
-    run_dir = folder / "run"
-    resume = (run_dir / CONFIG).is_file()
-    if resume and load_run_config(run_dir) != config:
-        raise ValueError(
-            f"{run_dir} holds a run with another config than the one asked for: "
-            "give another --out, or the same preset and --set options as before to resume it"
-        )
-    result = train(None if resume else config, run_dir, resume=resume, progress=progress)
-    if not result.finished:
-        return Report(folder, "", finished=False)
+    if seeds:
+        population = train_population(config, folder, seeds, progress=progress)
+        if not population.finished:
+            return Report(folder, "", finished=False)
+        run_dirs = [m.run_dir for m in population.members]
+        run_dir = select_member(run_dirs)
+        write_selection(folder, population.members, run_dir)
+    else:
+        run_dir = folder / "run"
+        run_dirs = [run_dir]
+        resume = (run_dir / CONFIG).is_file()
+        if resume and load_run_config(run_dir) != config:
+            raise ValueError(
+                f"{run_dir} holds a run with another config than the one asked for: "
+                "give another --out, or the same preset and --set options as before to resume it"
+            )
+        result = train(None if resume else config, run_dir, resume=resume, progress=progress)
+        if not result.finished:
+            return Report(folder, "", finished=False)
     candidates = [candidate_from_run(run_dir)]
     if (run_dir / BEST_MODEL).is_file():
         candidates.append(candidate_from_run(run_dir, best=True))
     _, table = evaluate_candidates(candidates, folder / "eval", "both", episodes)
-    plot_curves([run_dir], folder / "curves.png")
+    plot_curves(run_dirs, folder / "curves.png")
     unseen, env_config = load_goal_set(folder / "eval" / candidates[-1].label / "unseen")
     plot_episodes(unseen[:3], env_config, folder / "trajectories.png")
     (folder / "table.md").write_text(table)
-    return Report(folder, table, finished=True)
+    return Report(folder, table, finished=True, kept_run=run_dir)

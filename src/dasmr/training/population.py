@@ -1,0 +1,268 @@
+"""Several seeds of one config trained side by side, one group of cores each, and the best kept.
+
+Why: on a 2-core CPU one run gains little from its second core (docs/benchmarks.md: about 192
+steps/s on one core against 207 on two, for the ``fast`` preset), while the spread between seeds
+is the largest term in a run's result (docs/training.md: σ 7.7 / 5.4 points over nine runs of
+``fast``). Two seeds, one per core, take about 1.1 times one run's wall-clock, and the run whose
+best actor did best on the held-out validation goals is kept: the validation goals choose (the
+rule of :meth:`~dasmr.training.validation_log.ValidationRow.beats`), never the test goals.
+
+Each member trains in its own process (``spawn``: a fresh interpreter, so JAX starts with that
+member's thread settings), pinned to its cores, in its own run directory; an interrupted
+population continues member by member from their checkpoints.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import os
+import signal
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from types import FrameType
+from typing import Any
+
+from tqdm import tqdm
+
+from dasmr.training.config import RunConfig
+from dasmr.training.monitor import CSV_NAME
+from dasmr.training.rundir import CONFIG, load_run_config
+from dasmr.training.validation_log import BEST_META, ValidationRow
+
+POPULATION_JSON = "population.json"
+"""The selection's record in the population's folder: every member's best validation and which
+member was kept."""
+SINGLE_THREAD_XLA = "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
+"""XLA flags of a member that has one core: its updates then run on that core alone, as the
+side-by-side runs of docs/training.md did, instead of spawning threads that compete with the
+other member's."""
+POLL_S = 5.0
+"""How often the parent reads the members' progress [s]."""
+STOPPED = 130
+"""Exit code of a member stopped by a signal after saving its checkpoint."""
+
+
+@dataclass(frozen=True)
+class Member:
+    """One seed of a population: its config, run directory and the CPU cores it may use."""
+
+    config: RunConfig
+    run_dir: Path
+    cores: tuple[int, ...]
+
+    @property
+    def seed(self) -> int:
+        """The member's algorithm seed."""
+        return self.config.algo.seed
+
+
+@dataclass(frozen=True)
+class PopulationResult:
+    """How :func:`train_population` ended."""
+
+    members: tuple[Member, ...]
+    finished: bool
+    """True when every member reached its total_timesteps; False when stopped by a signal."""
+
+
+def member_dir(folder: Path, seed: int) -> Path:
+    """The run directory of the member with ``seed``."""
+    return Path(folder) / f"run-s{seed}"
+
+
+def assign_cores(count: int, cores: Sequence[int]) -> list[tuple[int, ...]]:
+    """``cores`` split into ``count`` groups of consecutive cores, as even as can be."""
+    if count < 1:
+        raise ValueError(f"a population needs at least one member, got {count}")
+    if len(cores) < count:
+        raise ValueError(
+            f"{count} seeds need at least {count} CPU cores, and this process may use "
+            f"{len(cores)}: give at most {len(cores)} seeds"
+        )
+    base, extra = divmod(len(cores), count)
+    groups, start = [], 0
+    for i in range(count):
+        size = base + (1 if i < extra else 0)
+        groups.append(tuple(cores[start : start + size]))
+        start += size
+    return groups
+
+
+def plan_members(config: RunConfig, folder: Path, seeds: Sequence[int], cores: Sequence[int]) -> list[Member]:
+    """The members of a population of ``config`` over ``seeds``, checked against what ``folder``
+    already holds (a member's existing run must have that member's config: it is resumed)."""
+    if len(seeds) < 2:
+        raise ValueError(f"a population needs two or more seeds, got {list(seeds)}")
+    if len(set(seeds)) != len(seeds):
+        raise ValueError(f"the seeds of a population must differ, got {list(seeds)}")
+    if config.validation.every_steps <= 0:
+        raise ValueError(
+            "a population keeps the member that validated best: leave validation on "
+            "(validation.every_steps > 0)"
+        )
+    members = [
+        Member(replace(config, algo=replace(config.algo, seed=seed)), member_dir(folder, seed), group)
+        for seed, group in zip(seeds, assign_cores(len(seeds), cores), strict=True)
+    ]
+    for m in members:
+        if (m.run_dir / CONFIG).is_file() and load_run_config(m.run_dir) != m.config:
+            raise ValueError(
+                f"{m.run_dir} holds a run with another config than seed {m.seed}'s of the one "
+                "asked for: give another --out, or the same preset, --set options and seeds as "
+                "before to resume it"
+            )
+    return members
+
+
+def train_population(
+    config: RunConfig,
+    folder: Path,
+    seeds: Sequence[int],
+    *,
+    progress: bool = True,
+    cores: Sequence[int] | None = None,
+) -> PopulationResult:
+    """Train ``config`` once per seed, side by side, into ``folder/run-s<seed>`` (each resumed
+    from its newest checkpoint when it exists). ``cores``: the CPU cores to share out (default:
+    those this process may use). Ctrl-C (or SIGTERM) is passed on to every member, which saves
+    a checkpoint and stops; a second one aborts them."""
+    available = sorted(os.sched_getaffinity(0)) if cores is None else list(cores)
+    members = plan_members(config, Path(folder), seeds, available)
+    context = multiprocessing.get_context("spawn")
+    processes = [
+        context.Process(target=_train_member, args=(m.config, m.run_dir, m.cores), name=f"seed {m.seed}")
+        for m in members
+    ]
+    previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+
+    def forward(signum: int, frame: FrameType | None) -> None:
+        for p in processes:
+            if p.is_alive() and p.pid is not None:
+                os.kill(p.pid, signum)
+
+    bars = [_bar(m, i, progress) for i, m in enumerate(members)]
+    try:
+        for sig in previous:
+            signal.signal(sig, forward)
+        for p in processes:
+            p.start()
+        while any(p.is_alive() for p in processes):
+            for m, bar in zip(members, bars, strict=True):
+                _show(bar, m)
+            time.sleep(POLL_S)
+        for m, bar in zip(members, bars, strict=True):
+            _show(bar, m)
+    finally:
+        for p in processes:
+            p.join()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        for bar in bars:
+            bar.close()
+    for m, p in zip(members, processes, strict=True):
+        if p.exitcode not in (0, STOPPED):
+            raise RuntimeError(
+                f"seed {m.seed}'s training failed (exit code {p.exitcode}; its output is above); "
+                f"{m.run_dir} is kept: run the same command again to resume it"
+            )
+    return PopulationResult(tuple(members), finished=all(p.exitcode == 0 for p in processes))
+
+
+def _train_member(config: RunConfig, run_dir: Path, cores: tuple[int, ...]) -> None:
+    """A member's process: pin it, set its XLA threads, then train (or resume) its run."""
+    os.setpgrp()  # Ctrl-C reaches the parent alone, which passes it on once to each member.
+    os.sched_setaffinity(0, cores)
+    if len(cores) == 1:
+        os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} {SINGLE_THREAD_XLA}".strip()
+    from dasmr.training.train import train  # after the flags: importing it starts JAX
+
+    resume = (run_dir / CONFIG).is_file()
+    result = train(None if resume else config, run_dir, resume=resume, progress=False)
+    sys.exit(0 if result.finished else STOPPED)
+
+
+def _bar(member: Member, position: int, progress: bool) -> tqdm:
+    return tqdm(
+        total=member.config.algo.total_timesteps,
+        desc=f"seed {member.seed} (cores {','.join(map(str, member.cores))})",
+        unit="step",
+        position=position,
+        dynamic_ncols=True,
+        disable=not progress,
+        file=sys.stderr,
+        smoothing=0.05,
+    )
+
+
+def _show(bar: tqdm, member: Member) -> None:
+    """Move a member's bar to its newest logged step, with its training and best validation SR."""
+    row = _last_progress_row(member.run_dir)
+    if row is None:
+        return
+    bar.update(max(0, int(row["steps"]) - bar.n))
+    postfix = {"SR": f"{100 * float(row['success_rate']):.0f}%"}
+    best = best_validation(member.run_dir)
+    if best is not None:
+        postfix["best_val_SR"] = f"{best.success_rate:.0f}%@{best.steps}"
+    bar.set_postfix(postfix)
+
+
+def _last_progress_row(run_dir: Path) -> dict[str, str] | None:
+    path = run_dir / CSV_NAME
+    if not path.is_file():
+        return None
+    lines = path.read_text().splitlines()
+    if len(lines) < 2:
+        return None
+    header, last = lines[0].split(","), lines[-1].split(",")
+    return dict(zip(header, last, strict=True)) if len(last) == len(header) else None
+
+
+def best_validation(run_dir: Path) -> ValidationRow | None:
+    """A run's best validation row (``best.json``), or None before its first validation."""
+    path = Path(run_dir) / BEST_META
+    return ValidationRow(**json.loads(path.read_text())) if path.is_file() else None
+
+
+def select_member(run_dirs: Sequence[Path]) -> Path:
+    """The run whose best validated actor beats the others' (higher success rate, then fewer
+    collisions, then lower final error; the first given wins a full tie)."""
+    chosen, chosen_row = None, None
+    for run_dir in run_dirs:
+        row = best_validation(run_dir)
+        if row is None:
+            raise ValueError(f"{run_dir} has no {BEST_META}: it has not validated, so it cannot be compared")
+        if row.beats(chosen_row):
+            chosen, chosen_row = Path(run_dir), row
+    if chosen is None:
+        raise ValueError("no runs to choose from")
+    return chosen
+
+
+def write_selection(folder: Path, members: Sequence[Member], kept: Path) -> dict[str, Any]:
+    """Record every member's best validation and the kept member in ``folder/population.json``."""
+    record: dict[str, Any] = {
+        "kept": Path(kept).name,
+        "rule": "best validation success rate, then fewest collisions, then lowest final error",
+        "members": [
+            {
+                "seed": m.seed,
+                "run_dir": m.run_dir.name,
+                "cores": list(m.cores),
+                "best_validation": _as_dict(best_validation(m.run_dir)),
+            }
+            for m in members
+        ],
+    }
+    tmp = Path(folder) / (POPULATION_JSON + ".tmp")
+    tmp.write_text(json.dumps(record, indent=2))
+    os.replace(tmp, Path(folder) / POPULATION_JSON)
+    return record
+
+
+def _as_dict(row: ValidationRow | None) -> dict[str, Any] | None:
+    return vars(row) if row is not None else None
