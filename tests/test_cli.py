@@ -1,6 +1,7 @@
 """Every command end-to-end on a smoke-trained run, through the console entry point."""
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -212,3 +213,24 @@ def test_reproduce_writes_a_report_and_resumes(tmp_path):
     assert main([*args, "--set", "algo.seed=1"]) == 2  # another config: refused, report kept
     assert (out / "table.md").read_text() == table
     assert (out / "run" / "model.zip").stat().st_mtime_ns == model_time
+
+
+@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="a two-seed population needs two CPU cores")
+def test_reproduce_with_seeds_reports_the_member_that_validated_best(tmp_path, capsys):
+    out = tmp_path / "report"
+    args = ["reproduce", "--preset", "smoke", "--episodes", "2", "--out", str(out), "--no-progress"]
+    assert main([*args, "--seeds", "1", "2"]) == 0
+    record = json.loads((out / "population.json").read_text())
+    kept = record["kept"]
+    assert kept in ("run-s1", "run-s2")
+    assert [m["seed"] for m in record["members"]] == [1, 2]
+    assert f"kept {out / kept}" in capsys.readouterr().out
+    for name in ("table.md", "curves.png", "trajectories.png", f"eval/{kept}/seen/metrics.json"):
+        assert (out / name).is_file(), name
+    assert f"| {kept}-best | unseen |" in (out / "table.md").read_text()
+    models = {s: (out / f"run-s{s}" / "model.zip").stat().st_mtime_ns for s in (1, 2)}
+    assert main([*args, "--seeds", "1", "2"]) == 0  # finished members are kept, only re-evaluated
+    assert {s: (out / f"run-s{s}" / "model.zip").stat().st_mtime_ns for s in (1, 2)} == models
+    assert main([*args, "--seeds", "1"]) == 2
+    assert main([*args, "--seeds", "1", "2", "--set", "algo.seed=3"]) == 2
+    assert "leave out --set algo.seed" in capsys.readouterr().err

@@ -1,0 +1,131 @@
+"""Populations: cores shared out, members planned and checked, the best validated run chosen, and
+a real two-seed population stopped by Ctrl-C and resumed."""
+
+import json
+import os
+import signal
+import threading
+from dataclasses import replace
+
+import pytest
+
+from dasmr.training.checkpoint import latest_checkpoint
+from dasmr.training.population import (
+    POPULATION_JSON,
+    Member,
+    assign_cores,
+    member_dir,
+    plan_members,
+    select_member,
+    train_population,
+    write_selection,
+)
+from dasmr.training.presets import smoke
+from dasmr.training.rundir import create_run_dir
+from dasmr.training.validation_log import BEST_META, ValidationRow
+
+TWO_CORES = len(os.sched_getaffinity(0)) >= 2
+
+
+def best(run_dir, sr: float, collisions: float = 0.0, ae: float = 0.2, steps: int = 100):
+    run_dir.mkdir(parents=True, exist_ok=True)
+    row = ValidationRow(steps, 1.0, sr, ae, 0.5, collisions, 0.0)
+    (run_dir / BEST_META).write_text(json.dumps(vars(row)))
+    return run_dir
+
+
+def test_cores_are_split_into_even_consecutive_groups():
+    assert assign_cores(2, [0, 1]) == [(0,), (1,)]
+    assert assign_cores(2, [0, 1, 2, 3, 4]) == [(0, 1, 2), (3, 4)]
+    assert assign_cores(3, [4, 5, 6, 7, 8, 9, 10]) == [(4, 5, 6), (7, 8), (9, 10)]
+    with pytest.raises(ValueError, match="give at most 1 seeds"):
+        assign_cores(2, [0])
+
+
+def test_members_get_their_seed_directory_and_cores(tmp_path):
+    config = smoke()
+    members = plan_members(config, tmp_path, [7, 3], [0, 1])
+    assert [m.seed for m in members] == [7, 3]
+    assert [m.run_dir for m in members] == [tmp_path / "run-s7", tmp_path / "run-s3"]
+    assert [m.cores for m in members] == [(0,), (1,)]
+    # Only the seed differs from the config asked for.
+    assert members[0].config == replace(config, algo=replace(config.algo, seed=7))
+
+
+@pytest.mark.parametrize(
+    ("seeds", "message"), [([5], "two or more seeds"), ([5, 5], "must differ"), ([1, 2, 3], "at most 2")]
+)
+def test_bad_seed_lists_are_refused(tmp_path, seeds, message):
+    with pytest.raises(ValueError, match=message):
+        plan_members(smoke(), tmp_path, seeds, [0, 1])
+
+
+def test_a_population_needs_validation(tmp_path):
+    config = smoke()
+    config = replace(config, validation=replace(config.validation, every_steps=0))
+    with pytest.raises(ValueError, match="leave validation on"):
+        plan_members(config, tmp_path, [1, 2], [0, 1])
+
+
+def test_a_member_directory_with_another_config_is_refused_and_kept(tmp_path):
+    config = smoke()
+    other = replace(config, algo=replace(config.algo, seed=1, learning_rate=1e-4))
+    create_run_dir(member_dir(tmp_path, 1), other, force=False)
+    saved = (member_dir(tmp_path, 1) / "config.json").read_text()
+    with pytest.raises(ValueError, match="another config than seed 1's"):
+        plan_members(config, tmp_path, [1, 2], [0, 1])
+    assert (member_dir(tmp_path, 1) / "config.json").read_text() == saved
+
+
+def test_the_run_that_validated_best_is_chosen(tmp_path):
+    low, high = best(tmp_path / "a", 80.0), best(tmp_path / "b", 90.0)
+    assert select_member([low, high]) == high
+    assert select_member([high, low]) == high
+    # Equal success: fewer collisions first, then the lower final error; a full tie keeps the first.
+    safe, unsafe = best(tmp_path / "c", 90.0, collisions=0.0, ae=0.3), best(tmp_path / "d", 90.0, 4.0, 0.1)
+    assert select_member([unsafe, safe]) == safe
+    near, far = best(tmp_path / "e", 90.0, ae=0.1), best(tmp_path / "f", 90.0, ae=0.3)
+    assert select_member([far, near]) == near
+    assert select_member([high, best(tmp_path / "g", 90.0)]) == high
+    (tmp_path / "h").mkdir()
+    with pytest.raises(ValueError, match="has not validated"):
+        select_member([high, tmp_path / "h"])
+
+
+def test_the_selection_is_recorded(tmp_path):
+    config = smoke()
+    members = [Member(config, best(tmp_path / f"run-s{s}", sr), (s,)) for s, sr in ((0, 70.0), (1, 85.0))]
+    record = write_selection(tmp_path, members, members[1].run_dir)
+    assert json.loads((tmp_path / POPULATION_JSON).read_text()) == record
+    assert record["kept"] == "run-s1"
+    assert [m["best_validation"]["success_rate"] for m in record["members"]] == [70.0, 85.0]
+
+
+@pytest.mark.skipif(not TWO_CORES, reason="a two-seed population needs two CPU cores")
+def test_a_population_stops_on_ctrl_c_and_resumes(tmp_path):
+    total = 1600  # long enough that the signal lands well before either member finishes
+    config = smoke()
+    config = replace(config, algo=replace(config.algo, total_timesteps=total))
+    dirs = [member_dir(tmp_path, s) for s in (1, 2)]
+
+    def interrupt_once_both_have_a_checkpoint():
+        while not all(d.is_dir() and latest_checkpoint(d) is not None for d in dirs):
+            threading.Event().wait(0.2)
+        os.kill(os.getpid(), signal.SIGINT)  # as Ctrl-C reaches the parent
+
+    watcher = threading.Thread(target=interrupt_once_both_have_a_checkpoint, daemon=True)
+    watcher.start()
+    stopped = train_population(config, tmp_path, [1, 2], progress=False)
+    watcher.join()
+    assert not stopped.finished
+    steps = [latest_checkpoint(d).step for d in dirs]
+    assert all(0 < s < total for s in steps), steps
+    assert not any((d / "model.zip").exists() for d in dirs)
+    first_rows = [(d / "progress.csv").read_text().splitlines()[1] for d in dirs]
+
+    resumed = train_population(config, tmp_path, [1, 2], progress=False)
+    assert resumed.finished
+    assert all((d / "model.zip").is_file() and (d / BEST_META).is_file() for d in dirs)
+    # Each member went on from its own checkpoint: the rows logged before it are kept as they
+    # were (a run started again would have written new ones, with new wall times).
+    assert [(d / "progress.csv").read_text().splitlines()[1] for d in dirs] == first_rows
