@@ -6,11 +6,11 @@ Drives the run's deterministic actor (its final model, or with ``--best`` its be
 to each goal in the env, then, at the state the episode ends in, evaluates the critics (the
 minimum of the two, in inference mode, as CrossQ's actor update reads them) at the actor's own
 action and over a ``--grid`` x ``--grid`` grid of normalised actions (v, omega) in [-1, 1]².
-Prints the episode's end (distance, steps, success), Q of the actor's action, the grid's best
-actions and their Q, and Q at the grid's corners (full speed ahead or back, full left or right).
-A stalled actor whose critics rank another action well above its own is failing to follow them;
-one whose critics rank its own action best has critics that want it there. The values are soft
-Q-values: they include the entropy bonus, so their scale follows the learned entropy coefficient.
+Prints Q of the actor's first action at the start, the episode's end (distance, steps, success),
+Q of the actor's action there, the grid's best actions and their Q, and Q at the grid's corners
+(full speed ahead or back, full left or right). A stalled actor whose critics rank another action
+well above its own is failing to follow them; one whose critics rank its own action best has
+critics that want it there. The values are soft Q-values (they include the entropy bonus).
 """
 
 from __future__ import annotations
@@ -60,6 +60,11 @@ def main() -> None:
         episode = rollout(env, model, goal)
         # The env is deterministic: the same actions from the same reset reach the same last state.
         obs, _ = env.reset(options={"goal": tuple(goal)})
+        first = np.asarray(episode.action[0], dtype=np.float32).reshape(1, 2)
+        print(
+            f"goal ({goal[0]:.2f}, {goal[1]:.2f}): Q of the actor's first action at the start "
+            f"{q_values(obs, first)[0]:.1f}"
+        )
         for action in episode.action[:-1]:
             obs, *_ = env.step(action)
         own = np.asarray(episode.action[-1], dtype=np.float32).reshape(1, 2)
@@ -67,7 +72,7 @@ def main() -> None:
         top = np.argsort(-q_grid)[:5]
         corners = [0, args.grid - 1, len(grid) - args.grid, len(grid) - 1]
         print(
-            f"goal ({goal[0]:.2f}, {goal[1]:.2f}): ends {episode.distance[-1]:.3f} m from it after "
+            f"  ends {episode.distance[-1]:.3f} m from the goal after "
             f"{episode.steps} steps, success {succeeded(episode)}"
         )
         print(
