@@ -1,11 +1,12 @@
 """Several seeds of one config trained side by side, one group of cores each, and the best kept.
 
-Why: on a 2-core CPU one run gains little from its second core (docs/benchmarks.md: about 192
-steps/s on one core against 207 on two, for the ``fast`` preset), while the spread between seeds
-is the largest term in a run's result (docs/training.md: σ 7.7 / 5.4 points over nine runs of
-``fast``). Two seeds, one per core, take about 1.1 times one run's wall-clock, and the run whose
-best actor did best on the held-out validation goals is kept: the validation goals choose (the
-rule of :meth:`~dasmr.training.validation_log.ValidationRow.beats`), never the test goals.
+Why: on a 2-core CPU one run gains little from its second core (docs/training.md, session 49:
+``fast`` trained 192 steps/s over its first half on one core, 224 on two), while the spread
+between seeds is the largest term in a run's result (σ 9.0 / 7.7 points over eleven runs of
+``fast``, rows 167-184). Two seeds, one per core, took 1.2 times one run's wall-clock there (53:52 against
+43:57 for the whole ``reproduce``, rows 183-184 and 173), and the run whose best actor did best
+on the held-out validation goals is kept: the validation goals choose (the rule of
+:meth:`~dasmr.training.validation_log.ValidationRow.beats`), never the test goals.
 
 Each member trains in its own process (``spawn``: a fresh interpreter, so JAX starts with that
 member's thread settings), pinned to its cores, in its own run directory; an interrupted
