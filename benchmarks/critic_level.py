@@ -6,7 +6,8 @@ Each CHECKPOINT_DIR is one of a run's ``checkpoints/step_*`` folders (``model.zi
 ``replay_buffer.pkl``). From its replay buffer, ``--batch`` stored transitions (the real goals,
 no relabelling) are drawn; the critics (the minimum of the two) are evaluated at them in inference
 mode, as CrossQ's actor update reads them, and in training mode on the joint batch of (s, a) and
-(s', a' ~ π), as its critic update does, with the TD target r + γ (1 − done) (Q(s', a') − α log π).
+(s', a' ~ π), as its critic update does, with the TD target r + γ (1 − done) (Q(s', a') − α log π),
+γ being the discount the run's updates used at that step (``algo.gamma_late`` once it applies).
 Prints, per checkpoint: the entropy coefficient α, the batch's mean reward and α·E[log π], the
 mean and median Q in both modes, the median |TD error|, and the level of never arriving: what a
 state is worth if every step paid the batch's mean reward and entropy cost forever,
@@ -17,6 +18,7 @@ policy that keeps to the batch's rewards. Reads saved files only; runs no simula
 from __future__ import annotations
 
 import argparse
+import json
 import pickle
 from pathlib import Path
 
@@ -25,6 +27,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from dasmr.training.loading import load_model
+from dasmr.training.rundir import load_run_config
+from dasmr.training.schedule import gamma_late_step
 
 
 def main() -> None:
@@ -36,14 +40,22 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the draw")
     args = parser.parse_args()
     print(
-        "| checkpoint | α | mean reward | α·E[log π] | Q inference (mean / median) | Q training "
+        "| checkpoint | γ | α | mean reward | α·E[log π] | Q inference (mean / median) | Q training "
         "(mean / median) | median abs TD error | never arriving |"
     )
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     for folder in args.checkpoints:
         if not (folder / "replay_buffer.pkl").is_file():
             parser.error(f"{folder} holds no replay_buffer.pkl: give a run's checkpoints/step_* folder")
         model = load_model(folder / "model.zip", "crossq")
+        algo = load_run_config(folder.parent.parent).algo
+        step = int(json.loads((folder / "meta.json").read_text())["step"])
+        late = gamma_late_step(algo)
+        gamma = (
+            algo.gamma_late
+            if late is not None and algo.gamma_late is not None and step >= late
+            else algo.gamma
+        )
         with open(folder / "replay_buffer.pkl", "rb") as handle:
             buffer = pickle.load(handle)
         stored = buffer.buffer_size if buffer.full else buffer.pos
@@ -78,10 +90,10 @@ def main() -> None:
         )
         q_joint = np.asarray(q_joint).min(axis=0).ravel()
         q_training, q_next = q_joint[: args.batch], q_joint[args.batch :]
-        target = rewards + (1 - dones) * model.gamma * (q_next - entropy_cost)
-        never = (rewards.mean() - entropy_cost.mean()) / (1 - model.gamma)
+        target = rewards + (1 - dones) * gamma * (q_next - entropy_cost)
+        never = (rewards.mean() - entropy_cost.mean()) / (1 - gamma)
         print(
-            f"| {folder.name} | {alpha:.3f} | {rewards.mean():.2f} | {entropy_cost.mean():.2f} | "
+            f"| {folder.name} | {gamma:g} | {alpha:.3f} | {rewards.mean():.2f} | {entropy_cost.mean():.2f} | "
             f"{q_inference.mean():.0f} / {np.median(q_inference):.0f} | {q_training.mean():.0f} / "
             f"{np.median(q_training):.0f} | {np.median(np.abs(q_training - target)):.1f} | {never:.0f} |"
         )
