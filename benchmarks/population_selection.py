@@ -66,8 +66,9 @@ def main() -> None:
         f"{len(runs)} runs; kept actors' mean SR {statistics.mean(s[0] for s in scores.values()):.1f} / "
         f"{statistics.mean(s[1] for s in scores.values()):.1f} %"
     )
+    culled = {run: best_row_until(run, args.cull_step) for run in runs} if args.cull_step else {}
     for run in runs:
-        rule = best_row_until(run, args.cull_step) if args.cull_step else None
+        rule = culled.get(run)
         shown = f", best validation to {args.cull_step}: {rule.success_rate:.0f} %" if rule else ""
         print(f"  {run}: {scores[run][0]:.0f} / {scores[run][1]:.0f} %{shown}")
     print(
@@ -83,7 +84,7 @@ def main() -> None:
             if args.cull_step:
                 chosen = subset[0]
                 for run in subset[1:]:
-                    if best_row_until(run, args.cull_step).beats(best_row_until(chosen, args.cull_step)):
+                    if culled[run].beats(culled[chosen]):
                         chosen = run
             else:
                 chosen = select_member(subset)

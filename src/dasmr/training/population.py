@@ -32,7 +32,7 @@ from tqdm import tqdm
 from dasmr.training.config import RunConfig
 from dasmr.training.monitor import CSV_NAME
 from dasmr.training.rundir import CONFIG, load_run_config
-from dasmr.training.validation_log import BEST_META, ValidationRow
+from dasmr.training.validation_log import BEST_META, ValidationRow, read_best_row
 
 POPULATION_JSON = "population.json"
 """The selection's record in the population's folder: every member's best validation and which
@@ -206,7 +206,7 @@ def _show(bar: tqdm, member: Member) -> None:
         return
     bar.update(max(0, int(row["steps"]) - bar.n))
     postfix = {"SR": f"{100 * float(row['success_rate']):.0f}%"}
-    best = best_validation(member.run_dir)
+    best = read_best_row(member.run_dir)
     if best is not None:
         postfix["best_val_SR"] = f"{best.success_rate:.0f}%@{best.steps}"
     bar.set_postfix(postfix)
@@ -223,18 +223,12 @@ def _last_progress_row(run_dir: Path) -> dict[str, str] | None:
     return dict(zip(header, last, strict=True)) if len(last) == len(header) else None
 
 
-def best_validation(run_dir: Path) -> ValidationRow | None:
-    """A run's best validation row (``best.json``), or None before its first validation."""
-    path = Path(run_dir) / BEST_META
-    return ValidationRow(**json.loads(path.read_text())) if path.is_file() else None
-
-
 def select_member(run_dirs: Sequence[Path]) -> Path:
     """The run whose best validated actor beats the others' (higher success rate, then fewer
     collisions, then lower final error; the first given wins a full tie)."""
     chosen, chosen_row = None, None
     for run_dir in run_dirs:
-        row = best_validation(run_dir)
+        row = read_best_row(run_dir)
         if row is None:
             raise ValueError(f"{run_dir} has no {BEST_META}: it has not validated, so it cannot be compared")
         if row.beats(chosen_row):
@@ -254,7 +248,7 @@ def write_selection(folder: Path, members: Sequence[Member], kept: Path) -> dict
                 "seed": m.seed,
                 "run_dir": m.run_dir.name,
                 "cores": list(m.cores),
-                "best_validation": _as_dict(best_validation(m.run_dir)),
+                "best_validation": _as_dict(read_best_row(m.run_dir)),
             }
             for m in members
         ],

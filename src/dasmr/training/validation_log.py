@@ -101,8 +101,7 @@ class ValidationLog:
         deleting a saved model on resume would lose work. Later rows must beat it to replace it.
         """
         drop_rows_after(self.csv_path, FIELDS, step, restval=CURRENT)
-        if self.best_path.is_file():
-            self.best = ValidationRow(**json.loads(self.best_path.read_text()))
+        self.best = read_best_row(self.best_path.parent)
 
     def rows(self) -> list[ValidationRow]:
         """Every row of ``validation.csv``, oldest first."""
@@ -114,6 +113,12 @@ def validation_due(step: int, last_validated_step: int, every_steps: int) -> boo
     validation (0 when it has none): validations land once per window, at 25k, 50k, 75k, ...,
     wherever a run was stopped and resumed. ``every_steps`` 0 never validates."""
     return every_steps > 0 and step // every_steps > last_validated_step // every_steps
+
+
+def read_best_row(run_dir: Path) -> ValidationRow | None:
+    """A run's best validation row (``best.json``), or None before its first validation."""
+    path = Path(run_dir) / BEST_META
+    return ValidationRow(**json.loads(path.read_text())) if path.is_file() else None
 
 
 def read_validation_rows(path: Path) -> list[ValidationRow]:
