@@ -366,6 +366,40 @@ def test_a_late_discount_reaches_the_critic_update_from_its_step(tmp_path, monke
     assert (config.algo.gamma, config.algo.gamma_late) == (0.99, 0.997)
 
 
+def test_a_late_critic_target_pessimism_reaches_the_update_from_its_step(tmp_path, monkeypatch):
+    """Update phases before the late step run SBX's own update (the critics' minimum), those from
+    it on the jitted loop of the subclass bootstrapping from their mean; a resume may switch it
+    on; the saved model does not keep it, and the config records it."""
+    from sbx import CrossQ
+
+    from dasmr.training.critic_target import with_pessimism
+
+    phases: list[tuple[int, float, type | None, type]] = []
+    sbx_train = CrossQ.train
+
+    def recording(self, gradient_steps, batch_size):
+        loop = self.__dict__.get("_train")
+        variant = loop.__self__ if loop else None
+        phases.append((self.num_timesteps, self.critic_target_pessimism, variant, type(self)))
+        sbx_train(self, gradient_steps, batch_size)
+
+    monkeypatch.setattr(CrossQ, "train", recording)
+    run_dir = tmp_path / "run"
+    late = ["algo.critic_target_pessimism_late=0", "algo.critic_target_pessimism_late_start_fraction=0.625"]
+    first = _train_then_resume(run_dir, late, phases)
+    assert first and all(p == 1.0 and variant is None for _, p, variant, _ in first)
+    assert phases and phases[0][0] < 500 <= phases[-1][0]
+    for step, pessimism, variant, trained in phases:
+        if step >= 500:
+            assert pessimism == 0.0 and variant is with_pessimism(trained, 0.0)
+        else:
+            assert pessimism == 1.0 and variant is None
+    model = load_run_model(run_dir)
+    assert "critic_target_pessimism" not in vars(model) and "critic_target_pessimism_late" not in vars(model)
+    config = load_run_config(run_dir)
+    assert (config.algo.critic_target_pessimism, config.algo.critic_target_pessimism_late) == (1.0, 0.0)
+
+
 def test_a_late_number_of_relabelled_goals_sets_each_batch_from_its_step(tmp_path, monkeypatch):
     """Batches sampled before the late step relabel SB3's share for the run's 16 goals (60 of the
     smoke preset's 64), those from it on the share for ``her.n_sampled_goal_late`` (1 goal: 32 of

@@ -11,6 +11,7 @@ from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from dasmr.training.config import AlgoConfig
+from dasmr.training.critic_target import CriticTargetPessimism
 from dasmr.training.exploration import NumpyExploration
 
 # Re-exported: model zips saved before session 9 pickled their schedule under this module.
@@ -35,15 +36,16 @@ def _injectable_adam() -> dict[str, Any]:
 
 
 class LateUpdateSettings:
-    """Mixin for SBX's SAC and CrossQ: from a step on, every update phase uses a late entropy
-    target (``target_entropy_late``, steering the learned entropy coefficient), a late discount
-    factor (``gamma_late``) and a late share of relabelled samples in each batch
-    (``her_ratio_late``, for a HER replay buffer) instead of those the model was built with. SBX
-    passes ``self.target_entropy`` and ``self.gamma`` (as its array of discounts) to its jitted
-    update as traced values, so a switch costs no recompile; SB3's HER buffer reads its
-    ``her_ratio`` at every sample. The attributes are set by ``train()`` from the config and never
-    saved: the model and its buffer keep their own values, and a model loaded elsewhere trains
-    with those."""
+    """Mixin for SBX's SAC and CrossQ: from a step on, every update phase uses a late entropy target
+    (``target_entropy_late``, steering the learned entropy coefficient), a late discount factor
+    (``gamma_late``), a late share of relabelled samples in each batch (``her_ratio_late``, for a
+    HER replay buffer) and, for CrossQ, a late critic-target pessimism
+    (``critic_target_pessimism_late``, :class:`CriticTargetPessimism`) instead of those the model
+    was built with. SBX passes ``self.target_entropy`` and ``self.gamma`` (as its array of
+    discounts) to its jitted update as traced values, so a switch costs no recompile; SB3's HER
+    buffer reads its ``her_ratio`` at every sample; a new pessimism compiles its update once. The
+    attributes are set by ``train()`` from the config and never saved: the model and its buffer keep
+    their own values, and a model loaded elsewhere trains with those."""
 
     target_entropy_late: float | None = None
     """[nats] The late target; None: the model's own ``target_entropy`` throughout."""
@@ -57,10 +59,15 @@ class LateUpdateSettings:
     """The late share of each batch that HER relabels; None: the buffer's own ``her_ratio``."""
     her_ratio_late_step: int | None = None
     """Environment step from which updates sample with ``her_ratio_late``."""
+    critic_target_pessimism_late: float | None = None
+    """[0 to 1] The late critic-target pessimism (CrossQ); None: the run-long one."""
+    critic_target_pessimism_late_step: int | None = None
+    """Environment step from which updates bootstrap with ``critic_target_pessimism_late``."""
     _LATE = (
         ("target_entropy", "target_entropy_late", "target_entropy_late_step"),
         ("gamma", "gamma_late", "gamma_late_step"),
         ("replay_buffer.her_ratio", "her_ratio_late", "her_ratio_late_step"),
+        ("critic_target_pessimism", "critic_target_pessimism_late", "critic_target_pessimism_late_step"),
     )
     """(the attribute it replaces, dotted from the model; its late value; the step the late value
     starts at)."""
@@ -91,9 +98,10 @@ class LateUpdateSettings:
         return [*super()._excluded_save_params(), *late]  # type: ignore[misc]
 
 
-class ExploringCrossQ(NumpyExploration, LateUpdateSettings, CrossQ):
+class ExploringCrossQ(NumpyExploration, LateUpdateSettings, CriticTargetPessimism, CrossQ):
     """SBX's CrossQ drawing its exploration actions in numpy (:class:`NumpyExploration`), with
-    late update settings (:class:`LateUpdateSettings`)."""
+    late update settings (:class:`LateUpdateSettings`) and a critic target between the critics'
+    minimum and mean (:class:`CriticTargetPessimism`)."""
 
 
 class ExploringSAC(NumpyExploration, LateUpdateSettings, SAC):

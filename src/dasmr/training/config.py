@@ -121,6 +121,21 @@ class AlgoConfig:
     gamma_late_start_fraction: float = 0.5
     """[share of ``total_timesteps``, 0 to 1) Where ``gamma_late`` takes over: the first update
     phase at or after this step uses it."""
+    critic_target_pessimism: float = 1.0
+    """[0 to 1] CrossQ: how the critics' TD target combines their next-state estimates,
+    ``pessimism * min + (1 - pessimism) * mean`` (:mod:`dasmr.training.critic_target`). 1: the
+    minimum, SAC's clipped double Q and SBX's CrossQ (the paper's); 0: the mean, for two critics
+    half their spread higher. Why: the minimum is biased low and the bias compounds through the
+    bootstrap, and the `fast` runs' critics end 3 to 7 times below the return of never arriving
+    (docs/training.md, "The critics' level")."""
+    critic_target_pessimism_late: float | None = None
+    """[0 to 1] CrossQ: the critic-target pessimism from
+    ``critic_target_pessimism_late_start_fraction`` of the run on, in place of
+    ``critic_target_pessimism``; null: that one throughout. A resumed run may change it
+    (``--set``)."""
+    critic_target_pessimism_late_start_fraction: float = 0.5
+    """[share of ``total_timesteps``, 0 to 1) Where ``critic_target_pessimism_late`` takes over:
+    the first update phase at or after this step uses it."""
     learning_starts: int = 1_000
     """Steps of random actions before the first update; with HER it must exceed one episode."""
     train_freq: int = 1
@@ -360,6 +375,7 @@ def validate(config: RunConfig) -> None:
         isinstance(late_gamma, bool) or not isinstance(late_gamma, int | float) or not 0.0 < late_gamma <= 1.0
     ):
         raise ValueError(f"algo.gamma_late must be a discount factor in (0, 1] or null, got {late_gamma!r}")
+    _validate_critic_target(a)
     if a.learning_starts < 0:
         raise ValueError(f"algo.learning_starts must be >= 0, got {a.learning_starts}")
     _validate_her_late(config.her)
@@ -468,6 +484,22 @@ def _validate_her_late(her: HerConfig) -> None:
         raise ValueError(f"her.n_sampled_goal_late must be a positive integer or null (off), got {late!r}")
     if not her.enabled:
         raise ValueError("her.n_sampled_goal_late changes HER's sampling, which is off (her.enabled=false)")
+
+
+def _validate_critic_target(a: AlgoConfig) -> None:
+    meaning = "the weight of the critics' minimum in their TD target; 1: SBX's minimum, 0: their mean"
+    name = "algo.critic_target_pessimism"
+    _require_share(name, a.critic_target_pessimism, meaning, one_allowed=True)
+    _require_share(f"{name}_late_start_fraction", a.critic_target_pessimism_late_start_fraction)
+    late = a.critic_target_pessimism_late
+    if late is not None:
+        _require_share(f"{name}_late", late, meaning, one_allowed=True)
+    if a.algorithm != "crossq" and (a.critic_target_pessimism != 1 or late is not None):
+        raise ValueError(
+            "algo.critic_target_pessimism and algo.critic_target_pessimism_late blend CrossQ's critic "
+            "target; plain SAC bootstraps from its target networks' minimum: leave them at 1 and null, "
+            "or set algo.algorithm=crossq"
+        )
 
 
 def _validate_training_goals(config: RunConfig) -> None:

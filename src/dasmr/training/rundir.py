@@ -69,6 +69,8 @@ RESUME_SETTINGS = (
     "algo.target_entropy_late_start_fraction",
     "algo.gamma_late",
     "algo.gamma_late_start_fraction",
+    "algo.critic_target_pessimism_late",
+    "algo.critic_target_pessimism_late_start_fraction",
     "her.n_sampled_goal_late",
     "her.n_sampled_goal_late_start_fraction",
     "validation.keep_policies",
@@ -76,12 +78,12 @@ RESUME_SETTINGS = (
     "training_goals.near_obstacle_radius_m",
     "training_goals.near_obstacle_start_fraction",
 )
-"""The config fields a resumed run may change (``dasmr train --resume RUN --set ...``): the
-learning-rate schedule, the share of greedy episodes and where they begin, where coloured
-exploration noise ends, the late entropy target, discount factor and number of relabelled goals
-and where they begin, whether validated actors are kept, and the share of training goals beside
-the obstacle, its radius and where it begins, which act on the steps still to come only. Anything
-else would make the checkpoint's buffer, networks or counters those of another run."""
+"""The config fields a resumed run may change (``dasmr train --resume RUN --set ...``): the learning-
+rate schedule, the share of greedy episodes and where they begin, where coloured exploration noise
+ends, the late entropy target, discount factor, critic-target pessimism and number of relabelled
+goals and where they begin, whether validated actors are kept, and the share of training goals
+beside the obstacle, its radius and where it begins, which act on the steps still to come only.
+Anything else would make the checkpoint's buffer, networks or counters those of another run."""
 
 
 def export_metadata(config: RunConfig, run_dir: Path) -> dict[str, object]:

@@ -89,6 +89,13 @@ def target_entropy_late_step(algo: AlgoConfig) -> int | None:
     return late_step(algo.target_entropy_late, algo.target_entropy_late_start_fraction, algo)
 
 
+def critic_target_pessimism_late_step(algo: AlgoConfig) -> int | None:
+    """The environment step from which updates bootstrap with ``critic_target_pessimism_late``;
+    None where ``critic_target_pessimism`` holds throughout."""
+    late = algo.critic_target_pessimism_late
+    return late_step(late, algo.critic_target_pessimism_late_start_fraction, algo)
+
+
 def n_sampled_goal_late_step(her: HerConfig, algo: AlgoConfig) -> int | None:
     """The environment step from which HER samples with ``her.n_sampled_goal_late``; None where
     ``her.n_sampled_goal`` holds throughout."""

@@ -20,6 +20,7 @@ from dasmr.training.averaging import ActorAverage
 from dasmr.training.callbacks import Checkpointer, EpisodeLogger, ProgressBar, StopOnSignal, Validator
 from dasmr.training.checkpoint import latest_checkpoint
 from dasmr.training.config import RunConfig, auto_or_number
+from dasmr.training.critic_target import CriticTargetPessimism
 from dasmr.training.her_buffer import SafetyHerReplayBuffer, her_ratio
 from dasmr.training.monitor import CSV_NAME, EpisodeLog
 from dasmr.training.networks import goal_frame_policy_kwargs
@@ -32,6 +33,7 @@ from dasmr.training.rundir import (
     resume_config,
 )
 from dasmr.training.schedule import (
+    critic_target_pessimism_late_step,
     exploration_noise_end_step,
     gamma_late_step,
     greedy_episode_start_step,
@@ -197,6 +199,10 @@ def train(
     model.target_entropy_late_step = target_entropy_late_step(config.algo)
     model.gamma_late = config.algo.gamma_late
     model.gamma_late_step = gamma_late_step(config.algo)
+    if isinstance(model, CriticTargetPessimism):
+        model.critic_target_pessimism = config.algo.critic_target_pessimism
+        model.critic_target_pessimism_late = config.algo.critic_target_pessimism_late
+        model.critic_target_pessimism_late_step = critic_target_pessimism_late_step(config.algo)
     late_goals = config.her.n_sampled_goal_late
     model.her_ratio_late = her_ratio(late_goals) if late_goals is not None else None
     model.her_ratio_late_step = n_sampled_goal_late_step(config.her, config.algo)
