@@ -7,9 +7,12 @@ Each CHECKPOINT_DIR is one of a run's ``checkpoints/step_*`` folders (``model.zi
 no relabelling) are drawn; the critics (the minimum of the two) are evaluated at them in inference
 mode, as CrossQ's actor update reads them, and in training mode on the joint batch of (s, a) and
 (s', a' ~ π), as its critic update does, with the TD target r + γ (1 − done) (Q(s', a') − α log π),
-γ being the discount the run's updates used at that step (``algo.gamma_late`` once it applies).
-Prints, per checkpoint: the entropy coefficient α, the batch's mean reward and α·E[log π], the
-mean and median Q in both modes, the median |TD error|, and the level of never arriving: what a
+γ being the discount the run's updates used at that step (``algo.gamma_late`` once it applies) and
+Q(s', a') the blend of the two critics its updates bootstrapped from (their minimum unless
+``algo.critic_target_pessimism`` or its late value say otherwise). Prints, per checkpoint: γ, that
+pessimism β, the entropy coefficient α, the batch's mean reward and α·E[log π], the mean and
+median Q in both modes, half the critics' mean spread |Q1 − Q2| / 2 in training mode (how far
+their minimum lies below their mean), the median |TD error|, and the level of never arriving: what a
 state is worth if every step paid the batch's mean reward and entropy cost forever,
 (mean reward − α·E[log π]) / (1 − γ). Critics far below that level are pessimistic beyond any
 policy that keeps to the batch's rewards. Reads saved files only; runs no simulator.
@@ -26,9 +29,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from dasmr.training.critic_target import next_value
 from dasmr.training.loading import load_model
 from dasmr.training.rundir import load_run_config
-from dasmr.training.schedule import gamma_late_step
+from dasmr.training.schedule import critic_target_pessimism_late_step, gamma_late_step, value_at
 
 
 def main() -> None:
@@ -40,21 +44,22 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the draw")
     args = parser.parse_args()
     print(
-        "| checkpoint | γ | α | mean reward | α·E[log π] | Q inference (mean / median) | Q training "
-        "(mean / median) | median abs TD error | never arriving |"
+        "| checkpoint | γ | β | α | mean reward | α·E[log π] | Q inference (mean / median) | Q training "
+        "(mean / median) | half spread | median abs TD error | never arriving |"
     )
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for folder in args.checkpoints:
         if not (folder / "replay_buffer.pkl").is_file():
             parser.error(f"{folder} holds no replay_buffer.pkl: give a run's checkpoints/step_* folder")
         model = load_model(folder / "model.zip", "crossq")
         algo = load_run_config(folder.parent.parent).algo
         step = int(json.loads((folder / "meta.json").read_text())["step"])
-        late = gamma_late_step(algo)
-        gamma = (
-            algo.gamma_late
-            if late is not None and algo.gamma_late is not None and step >= late
-            else algo.gamma
+        gamma = value_at(step, algo.gamma, algo.gamma_late, gamma_late_step(algo))
+        pessimism = value_at(
+            step,
+            algo.critic_target_pessimism,
+            algo.critic_target_pessimism_late,
+            critic_target_pessimism_late_step(algo),
         )
         with open(folder / "replay_buffer.pkl", "rb") as handle:
             buffer = pickle.load(handle)
@@ -88,14 +93,17 @@ def main() -> None:
             mutable=["batch_stats"],
             rngs={"dropout": jax.random.PRNGKey(args.seed)},
         )
-        q_joint = np.asarray(q_joint).min(axis=0).ravel()
-        q_training, q_next = q_joint[: args.batch], q_joint[args.batch :]
+        each_critic = np.asarray(q_joint)[..., 0]  # (critics, 2 * batch)
+        q_training = each_critic[:, : args.batch].min(axis=0)
+        q_next = np.asarray(next_value(jnp.asarray(each_critic[:, args.batch :, None]), pessimism)).ravel()
+        half_spread = 0.5 * np.abs(each_critic[0] - each_critic[1]).mean()
         target = rewards + (1 - dones) * gamma * (q_next - entropy_cost)
         never = (rewards.mean() - entropy_cost.mean()) / (1 - gamma)
         print(
-            f"| {folder.name} | {gamma:g} | {alpha:.3f} | {rewards.mean():.2f} | {entropy_cost.mean():.2f} | "
-            f"{q_inference.mean():.0f} / {np.median(q_inference):.0f} | {q_training.mean():.0f} / "
-            f"{np.median(q_training):.0f} | {np.median(np.abs(q_training - target)):.1f} | {never:.0f} |"
+            f"| {folder.name} | {gamma:g} | {pessimism:g} | {alpha:.3f} | {rewards.mean():.2f} | "
+            f"{entropy_cost.mean():.2f} | {q_inference.mean():.0f} / {np.median(q_inference):.0f} | "
+            f"{q_training.mean():.0f} / {np.median(q_training):.0f} | {half_spread:.1f} | "
+            f"{np.median(np.abs(q_training - target)):.1f} | {never:.0f} |"
         )
 
 

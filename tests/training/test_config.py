@@ -139,6 +139,11 @@ def test_overrides_are_typed():
         ("algo.gamma_late=0", re.escape("gamma_late must be a discount factor in (0, 1]")),
         ("algo.gamma_late=true", "gamma_late must be a number"),
         ("algo.gamma_late_start_fraction=1", "gamma_late_start_fraction must lie in"),
+        ("algo.critic_target_pessimism=1.5", re.escape("critic_target_pessimism must lie in [0, 1]")),
+        ("algo.critic_target_pessimism=-0.5", "1: SBX's minimum, 0: their mean"),
+        ("algo.critic_target_pessimism_late=true", "critic_target_pessimism_late must be a number"),
+        ("algo.critic_target_pessimism_late=2", re.escape("critic_target_pessimism_late must lie in [0, 1]")),
+        ("algo.critic_target_pessimism_late_start_fraction=1", "pessimism_late_start_fraction must lie in"),
         ("her.n_sampled_goal_late=0", "n_sampled_goal_late must be a positive integer or null"),
         ("her.n_sampled_goal_late=2.5", "n_sampled_goal_late must be an integer"),
         ("her.n_sampled_goal_late=true", "n_sampled_goal_late must be an integer"),
@@ -152,6 +157,17 @@ def test_overrides_are_typed():
 def test_bad_overrides_name_the_field(override, message):
     with pytest.raises(ValueError, match=message):
         apply_overrides(preset("paper"), [override])
+
+
+@pytest.mark.parametrize(
+    "setting", ["algo.critic_target_pessimism=0.5", "algo.critic_target_pessimism_late=0"]
+)
+def test_the_critic_target_pessimism_is_crossq_only(setting):
+    """Plain SAC (the baseline) bootstraps from its target networks: a pessimism is refused
+    there, with the way out named, and accepted for CrossQ."""
+    with pytest.raises(ValueError, match=re.escape("leave them at 1 and null, or set algo.algorithm=crossq")):
+        apply_overrides(preset("baseline"), [setting])
+    assert apply_overrides(preset("fast"), [setting]).algo.algorithm == "crossq"
 
 
 @pytest.mark.parametrize("other", ["algo.exploration_hold_steps=16", "algo.numpy_exploration=false"])
@@ -238,6 +254,7 @@ SHARES = [
     "algo.greedy_episode_start_fraction",
     "algo.target_entropy_late_start_fraction",
     "algo.gamma_late_start_fraction",
+    "algo.critic_target_pessimism_late_start_fraction",
     "her.n_sampled_goal_late_start_fraction",
 ]
 

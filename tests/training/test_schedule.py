@@ -9,6 +9,7 @@ import pytest
 from dasmr.training.config import AlgoConfig, HerConfig
 from dasmr.training.schedule import (
     LinearAnneal,
+    critic_target_pessimism_late_step,
     exploration_noise_end_step,
     gamma_late_step,
     greedy_episode_start_step,
@@ -16,6 +17,7 @@ from dasmr.training.schedule import (
     n_sampled_goal_late_step,
     step_size_at,
     target_entropy_late_step,
+    value_at,
 )
 
 LATE = AlgoConfig(total_timesteps=500, learning_rate_final=3e-5, learning_rate_anneal_start_fraction=0.8)
@@ -71,6 +73,27 @@ def test_the_late_discount_starts_at_its_share_of_the_run():
     late = AlgoConfig(total_timesteps=500_000, gamma_late=0.997)
     assert gamma_late_step(late) == 250_000
     assert gamma_late_step(replace(late, gamma_late_start_fraction=0.8)) == 400_000
+
+
+def test_the_late_critic_target_pessimism_starts_at_its_share_of_the_run():
+    assert critic_target_pessimism_late_step(AlgoConfig(total_timesteps=500_000)) is None
+    late = AlgoConfig(total_timesteps=500_000, critic_target_pessimism_late=0.0)
+    assert critic_target_pessimism_late_step(late) == 250_000  # a late value of 0 is on, not off
+    assert (
+        critic_target_pessimism_late_step(replace(late, critic_target_pessimism_late_start_fraction=0.2))
+        == 100_000
+    )
+
+
+def test_a_late_setting_takes_over_from_its_step():
+    assert [value_at(step, 1.0, 0.0, 250_000) for step in (0, 249_999, 250_000, 400_000)] == [
+        1.0,
+        1.0,
+        0.0,
+        0.0,
+    ]
+    assert value_at(400_000, 0.995, None, None) == 0.995  # no late value
+    assert value_at(400_000, 0.995, 0.99, None) == 0.995  # no step it starts at
 
 
 def test_the_late_number_of_relabelled_goals_starts_at_its_share_of_the_run():

@@ -77,6 +77,15 @@ def late_step(late_value: object, start_fraction: float, algo: AlgoConfig) -> in
     return round(start_fraction * algo.total_timesteps)
 
 
+def value_at(step: int, value: float, late_value: float | None, start: int | None) -> float:
+    """What a setting with a late value is at an environment step: ``late_value`` from
+    ``start`` on (a late step as :func:`late_step` gives it), ``value`` before it or where the
+    late value is off."""
+    if late_value is not None and start is not None and step >= start:
+        return late_value
+    return value
+
+
 def gamma_late_step(algo: AlgoConfig) -> int | None:
     """The environment step from which updates discount with ``gamma_late``; None where
     ``gamma`` holds throughout."""
