@@ -55,6 +55,9 @@ def test_fast_keeps_the_papers_task_reward_and_method():
     assert f.training_goals.near_obstacle_share == 0.1  # a tenth of the goals beside the obstacle ...
     assert f.training_goals.near_obstacle_start_fraction == 0.5  # ... in the run's second half
     assert p.training_goals.near_obstacle_share == 0.0  # ... where the paper's are uniform
+    assert f.algo.critic_target_pessimism_late == 0.5  # critics bootstrap from min and mean ...
+    assert f.algo.critic_target_pessimism_late_start_fraction == 0.5  # ... in the run's second half
+    assert p.algo.critic_target_pessimism == 1.0 and p.algo.critic_target_pessimism_late is None  # min
     assert f.networks.actor_units == p.networks.actor_units
     assert f.networks.goal_frame_features  # goal-frame input features ...
     assert not p.networks.goal_frame_features  # ... where the paper's networks read the state alone

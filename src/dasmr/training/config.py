@@ -126,13 +126,14 @@ class AlgoConfig:
     ``pessimism * min + (1 - pessimism) * mean`` (:mod:`dasmr.training.critic_target`). 1: the
     minimum, SAC's clipped double Q and SBX's CrossQ (the paper's); 0: the mean, for two critics
     half their spread higher. Why: the minimum is biased low and the bias compounds through the
-    bootstrap, and the `fast` runs' critics end 3 to 7 times below the return of never arriving
-    (docs/training.md, "The critics' level")."""
+    bootstrap, and the `fast` runs' critics ended 3 to 7 times below the return of never arriving
+    (docs/training.md, "The critics' TD target"). 1 in every preset; `fast` sets a late 0.5."""
     critic_target_pessimism_late: float | None = None
     """[0 to 1] CrossQ: the critic-target pessimism from
     ``critic_target_pessimism_late_start_fraction`` of the run on, in place of
     ``critic_target_pessimism``; null: that one throughout. A resumed run may change it
-    (``--set``)."""
+    (``--set``). 0.5 from 250k in `fast` (session 51: forks of four seeds' 250k checkpoints, rows
+    189-192 of docs/training.md); 0 from 250k overestimated and fell behind (rows 187-188)."""
     critic_target_pessimism_late_start_fraction: float = 0.5
     """[share of ``total_timesteps``, 0 to 1) Where ``critic_target_pessimism_late`` takes over:
     the first update phase at or after this step uses it."""

@@ -5,7 +5,7 @@ networks, bootstraps each critic from the *minimum* of the critics' next-state e
 minimum is biased low, and the bias compounds through every bootstrap: with a discount of 0.995 a
 step's bias is summed over an effective horizon of 200 steps. The `fast` runs' critics end 3 to 7
 times below the return of never arriving, the weaker runs further (docs/training.md, "The
-critics' level"). A *pessimism* beta blends the two ends (the bound the TOP agent of Moskovitz et
+critics' TD target"). A *pessimism* beta blends the two ends (the bound the TOP agent of Moskovitz et
 al., 2021, tunes): the next value is ``beta * min + (1 - beta) * mean`` over the critics, so 1 is
 SBX's minimum and 0 their mean (for two critics, mean - beta * half their spread). Only the
 bootstrapped target changes; the actor keeps maximising the minimum.

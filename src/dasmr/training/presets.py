@@ -133,6 +133,17 @@ def fast() -> RunConfig:
       nine pairs give 90.4 / 93.6 % against 89.1 / 93.6 %, collisions 1.2 / 0.4 % against
       1.4 / 1.2 %, and 53 failures behind the obstacle against 69: the setting stays for the
       collisions and the goals behind the obstacle; its gain in SR is within the seeds' spread.
+    * from 250k on, the critics' TD targets bootstrap from the midpoint of their minimum and mean
+      (``algo.critic_target_pessimism_late`` 0.5) instead of the minimum: the minimum is biased
+      low and the bias compounds through the bootstrap, so by 500k the preset's critics sat 3-7
+      times below the return of never arriving, the weakest runs lowest, with the entropy
+      coefficient climbing to 0.2. Forks of the preset's 250k checkpoints on seeds 10, 5, 11 and
+      12 kept 89 / 94, 90 / 97, 89 / 94 and 91 / 97 % against the runs' own second halves'
+      77 / 87, 78 / 83, 90 / 92 and 93 / 98 % (mean 89.75 / 95.5 against 84.5 / 90.0 %, SPL
+      0.80 / 0.87 against 0.76 / 0.83, collisions 1.75 / 1.0 against 1.25 / 0.75 %; rows
+      189-192 of docs/training.md), their critics at 1.1-1.5 times the level of never arriving
+      at 500k and the coefficient at 0.02-0.03. The critics' mean (0) overestimates: its forks of
+      seeds 10 and 5 fell 12-66 points behind by 350k and were stopped (rows 187-188).
     """
     return RunConfig(
         algo=AlgoConfig(
@@ -148,6 +159,7 @@ def fast() -> RunConfig:
             greedy_episode_start_fraction=0.5,
             exploration_noise_exponent=1.0,
             exploration_noise_end_fraction=0.5,
+            critic_target_pessimism_late=0.5,
         ),
         her=HerConfig(relabelled_success_terminates=True),
         networks=NetworkConfig(critic_units=(256, 256), goal_frame_features=True),
