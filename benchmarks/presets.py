@@ -3,7 +3,10 @@
     python benchmarks/presets.py [--presets fast paper baseline] [--steps 2000] [--rounds 3]
 
 An entry may carry overrides after a "+" each, as ``--set`` takes them, to time a preset against a
-variant of itself: ``--presets fast fast+networks.goal_frame_features=false``.
+variant of itself: ``--presets fast fast+networks.goal_frame_features=false``. The timed steps
+are a run's first ones, so a late setting is timed by setting it run-long:
+``--presets fast fast+algo.critic_target_pessimism=0.5`` times the blended critic target that
+`fast` uses from 250k.
 
 For each preset it builds the run's real model, learns past learning_starts (buffer fill and JIT
 compilation), then times ``--rounds`` stretches of ``--steps`` environment steps, cycling through
@@ -25,7 +28,7 @@ import jax
 
 from dasmr.training.config import apply_overrides
 from dasmr.training.presets import preset
-from dasmr.training.train import build_model, make_env
+from dasmr.training.train import build_model, make_env, set_step_settings
 
 
 def main() -> None:
@@ -44,6 +47,7 @@ def main() -> None:
             base, *overrides = name.split("+")
             config = apply_overrides(preset(base), overrides)
             model = build_model(config, make_env(config), Path(tmp) / name)
+            set_step_settings(model, config)
             model.learn(total_timesteps=config.algo.learning_starts + 2 * config.algo.train_freq)
             models[name] = (config, model)
         rates: dict[str, list[float]] = {name: [] for name in args.presets}

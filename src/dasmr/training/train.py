@@ -60,6 +60,28 @@ class TrainResult:
     stop_reason: str | None
 
 
+def set_step_settings(model: OffPolicyAlgorithm, config: RunConfig) -> None:
+    """Give a fresh or loaded model the config's settings that act from a step on (greedy
+    episodes, the end of coloured noise, the late entropy target, discount, critic-target
+    pessimism and share of relabelled goals). The model never saves them, so every training
+    process sets them, a resumed run from its possibly changed config."""
+    a = config.algo
+    model.greedy_episode_share = a.greedy_episode_share
+    model.greedy_episode_start_step = greedy_episode_start_step(a)
+    model.exploration_noise_end_step = exploration_noise_end_step(a)
+    model.target_entropy_late = a.target_entropy_late
+    model.target_entropy_late_step = target_entropy_late_step(a)
+    model.gamma_late = a.gamma_late
+    model.gamma_late_step = gamma_late_step(a)
+    if isinstance(model, CriticTargetPessimism):
+        model.critic_target_pessimism = a.critic_target_pessimism
+        model.critic_target_pessimism_late = a.critic_target_pessimism_late
+        model.critic_target_pessimism_late_step = critic_target_pessimism_late_step(a)
+    late_goals = config.her.n_sampled_goal_late
+    model.her_ratio_late = her_ratio(late_goals) if late_goals is not None else None
+    model.her_ratio_late_step = n_sampled_goal_late_step(config.her, a)
+
+
 def make_env(config: RunConfig, step: int = 0) -> Monitor:
     """The training env at environment step ``step`` of the run: one non-vectorised DASMR env,
     its goals from the run's ``training_goals``, with SB3's Monitor for episode stats."""
@@ -192,20 +214,7 @@ def train(
         # A new goal sequence: replaying the first episodes' goals would bias the buffer.
         model.set_random_seed(config.algo.seed + checkpoint.step)
     # From the config, not the checkpoint: a resumed run may have changed them.
-    model.greedy_episode_share = config.algo.greedy_episode_share
-    model.greedy_episode_start_step = greedy_episode_start_step(config.algo)
-    model.exploration_noise_end_step = exploration_noise_end_step(config.algo)
-    model.target_entropy_late = config.algo.target_entropy_late
-    model.target_entropy_late_step = target_entropy_late_step(config.algo)
-    model.gamma_late = config.algo.gamma_late
-    model.gamma_late_step = gamma_late_step(config.algo)
-    if isinstance(model, CriticTargetPessimism):
-        model.critic_target_pessimism = config.algo.critic_target_pessimism
-        model.critic_target_pessimism_late = config.algo.critic_target_pessimism_late
-        model.critic_target_pessimism_late_step = critic_target_pessimism_late_step(config.algo)
-    late_goals = config.her.n_sampled_goal_late
-    model.her_ratio_late = her_ratio(late_goals) if late_goals is not None else None
-    model.her_ratio_late_step = n_sampled_goal_late_step(config.her, config.algo)
+    set_step_settings(model, config)
 
     # 4. Callbacks: episode log, checkpoints, validation (of the actor and, if asked, its moving
     # average, restored with the checkpoint), progress bar, clean stop on Ctrl-C.
