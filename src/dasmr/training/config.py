@@ -132,8 +132,8 @@ class AlgoConfig:
     """[0 to 1] CrossQ: the critic-target pessimism from
     ``critic_target_pessimism_late_start_fraction`` of the run on, in place of
     ``critic_target_pessimism``; null: that one throughout. A resumed run may change it
-    (``--set``). 0.5 from 250k in `fast` (session 51: forks of four seeds' 250k checkpoints, rows
-    189-192 of docs/training.md); 0 from 250k overestimated and fell behind (rows 187-188)."""
+    (``--set``). 0.5 from 250k in `fast` (session 51: forks of six seeds' 250k checkpoints, rows
+    189-194 of docs/training.md); 0 from 250k overestimated and fell behind (rows 187-188)."""
     critic_target_pessimism_late_start_fraction: float = 0.5
     """[share of ``total_timesteps``, 0 to 1) Where ``critic_target_pessimism_late`` takes over:
     the first update phase at or after this step uses it."""

@@ -137,13 +137,15 @@ def fast() -> RunConfig:
       (``algo.critic_target_pessimism_late`` 0.5) instead of the minimum: the minimum is biased
       low and the bias compounds through the bootstrap, so by 500k the preset's critics sat 3-7
       times below the return of never arriving, the weakest runs lowest, with the entropy
-      coefficient climbing to 0.2. Forks of the preset's 250k checkpoints on seeds 10, 5, 11 and
-      12 kept 89 / 94, 90 / 97, 89 / 94 and 91 / 97 % against the runs' own second halves'
-      77 / 87, 78 / 83, 90 / 92 and 93 / 98 % (mean 89.75 / 95.5 against 84.5 / 90.0 %, SPL
-      0.80 / 0.87 against 0.76 / 0.83, collisions 1.75 / 1.0 against 1.25 / 0.75 %; rows
-      189-192 of docs/training.md), their critics at 1.1-1.5 times the level of never arriving
-      at 500k and the coefficient at 0.02-0.03. The critics' mean (0) overestimates: its forks of
-      seeds 10 and 5 fell 12-66 points behind by 350k and were stopped (rows 187-188).
+      coefficient climbing to 0.2. Forks of the preset's 250k checkpoints on seeds 10, 5, 11, 12,
+      13 and 14 kept 89 / 94, 90 / 97, 89 / 94, 91 / 97, 76 / 77 and 92 / 94 % against the runs'
+      own second halves' 77 / 87, 78 / 83, 90 / 92, 93 / 98, 72 / 74 and 94 / 95 % (mean
+      87.8 / 92.2 against 84.0 / 88.2 %, SPL 0.78 / 0.83 against 0.75 / 0.81; rows 189-194 of
+      docs/training.md), their critics at 1.1-1.5 times the level of never arriving at 500k and
+      the coefficient at 0.01-0.03. Collisions rose, 2.7 / 2.0 % against 1.5 / 0.8 %, most of it
+      seed 13's (8 / 8 %), whose first half never took off. The critics' mean (0) overestimates:
+      its forks of seeds 10 and 5 fell 12-66 points behind by 350k and were stopped (rows
+      187-188).
     """
     return RunConfig(
         algo=AlgoConfig(
