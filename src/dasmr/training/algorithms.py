@@ -16,7 +16,7 @@ from dasmr.training.exploration import NumpyExploration
 
 # Re-exported: model zips saved before session 9 pickled their schedule under this module.
 from dasmr.training.schedule import LinearAnneal as LinearAnneal
-from dasmr.training.schedule import learning_rate_schedule
+from dasmr.training.schedule import late_applies, learning_rate_schedule
 
 ALGORITHMS: dict[str, type[OffPolicyAlgorithm]] = {"crossq": CrossQ, "sac": SAC}
 """``algo.algorithm`` -> its SBX class: what loads any model of that algorithm for inference (the
@@ -44,8 +44,8 @@ class LateUpdateSettings:
     was built with. SBX passes ``self.target_entropy`` and ``self.gamma`` (as its array of
     discounts) to its jitted update as traced values, so a switch costs no recompile; SB3's HER
     buffer reads its ``her_ratio`` at every sample; a new pessimism compiles its update once. The
-    attributes are set by ``train()`` from the config and never saved: the model and its buffer keep
-    their own values, and a model loaded elsewhere trains with those."""
+    attributes are set by ``set_step_settings()`` from the config and never saved: the model and
+    its buffer keep their own values, and a model loaded elsewhere trains with those."""
 
     target_entropy_late: float | None = None
     """[nats] The late target; None: the model's own ``target_entropy`` throughout."""
@@ -82,7 +82,7 @@ class LateUpdateSettings:
         replaced: list[tuple[object, str, object]] = []
         for path, late_name, start_name in self._LATE:
             late, start = getattr(self, late_name), getattr(self, start_name)
-            if late is not None and start is not None and self.num_timesteps >= start:
+            if late_applies(self.num_timesteps, late, start):
                 owner_path, _, name = path.rpartition(".")
                 owner = attrgetter(owner_path)(self) if owner_path else self
                 replaced.append((owner, name, getattr(owner, name)))

@@ -102,8 +102,8 @@ class CriticTargetPessimism:
     """Mixin for SBX's CrossQ: every update phase bootstraps its critics with the pessimism
     ``critic_target_pessimism`` (:func:`next_value`). At :data:`SBX_PESSIMISM` SBX's own update
     runs; otherwise the phase runs the jitted loop of :func:`with_pessimism`'s subclass. Set by
-    ``train()`` from the config and never saved: a model loaded elsewhere trains with SBX's
-    minimum."""
+    ``set_step_settings()`` from the config and never saved: a model loaded elsewhere trains with
+    SBX's minimum."""
 
     critic_target_pessimism: float = SBX_PESSIMISM
     """[0 to 1] The weight of the critics' minimum in the next value; the rest is their mean."""

@@ -77,13 +77,16 @@ def late_step(late_value: object, start_fraction: float, algo: AlgoConfig) -> in
     return round(start_fraction * algo.total_timesteps)
 
 
+def late_applies(step: int, late_value: object, start: int | None) -> bool:
+    """Whether a setting's late value holds at an environment step: it is on (not None) and
+    ``start`` (a late step as :func:`late_step` gives it) has been reached."""
+    return late_value is not None and start is not None and step >= start
+
+
 def value_at(step: int, value: float, late_value: float | None, start: int | None) -> float:
-    """What a setting with a late value is at an environment step: ``late_value`` from
-    ``start`` on (a late step as :func:`late_step` gives it), ``value`` before it or where the
-    late value is off."""
-    if late_value is not None and start is not None and step >= start:
-        return late_value
-    return value
+    """What a setting with a late value is at an environment step: ``late_value`` where
+    :func:`late_applies`, ``value`` otherwise."""
+    return late_value if late_value is not None and late_applies(step, late_value, start) else value
 
 
 def gamma_late_step(algo: AlgoConfig) -> int | None:
