@@ -144,6 +144,19 @@ def test_bad_input_gets_a_clear_error(smoke_run, tmp_path, capsys, args, message
     assert message in capsys.readouterr().err
 
 
+def test_a_failed_population_member_gets_a_clear_error(tmp_path, capsys, monkeypatch):
+    import dasmr.evaluation.reproduce
+    from dasmr.training.population import MemberFailedError
+
+    def failing(*args, **kwargs):
+        raise MemberFailedError("seed 2's training failed (exit code 1; its output is above)")
+
+    monkeypatch.setattr(dasmr.evaluation.reproduce, "reproduce", failing)
+    assert main(["reproduce", "--preset", "smoke", "--seeds", "1", "2", "--out", str(tmp_path)]) == 1
+    err = capsys.readouterr().err
+    assert "dasmr reproduce: error: seed 2's training failed" in err and "Traceback" not in err
+
+
 def test_fork_tells_how_to_continue_the_fork(smoke_run, tmp_path, capsys):
     from dasmr.training.rundir import RESUME_SETTINGS
 

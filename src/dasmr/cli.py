@@ -355,12 +355,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``dasmr`` console script."""
+    from dasmr.training.population import MemberFailedError
+
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
     except (ValueError, FileExistsError, FileNotFoundError) as err:
         print(f"dasmr {args.command}: error: {err}", file=sys.stderr)
         return 2
+    except MemberFailedError as err:
+        print(f"dasmr {args.command}: error: {err}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

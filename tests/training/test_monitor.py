@@ -1,6 +1,6 @@
 import csv
 
-from dasmr.training.monitor import Episode, EpisodeLog
+from dasmr.training.monitor import CSV_FIELDS, Episode, EpisodeLog, append_row, last_row
 
 
 def read(path):
@@ -38,3 +38,18 @@ def test_restore_drops_rows_after_the_checkpoint(tmp_path):
     rows = read(tmp_path / "p.csv")
     assert [int(r["episodes"]) for r in rows] == [1, 2, 3, 4]
     assert float(rows[-1]["wall_time_s"]) == 8.0
+
+
+def test_last_row_is_the_newest_complete_one(tmp_path):
+    path = tmp_path / "p.csv"
+    assert last_row(path) is None
+    row = dict.fromkeys(CSV_FIELDS, "1")
+    append_row(path, CSV_FIELDS, row)
+    append_row(path, CSV_FIELDS, {**row, "steps": "20", "success_rate": "0.5"})
+    newest = last_row(path)
+    assert newest is not None and newest["steps"] == "20" and newest["success_rate"] == "0.5"
+    with open(path, "a") as handle:
+        handle.write("30,4,")  # a row the training process is still writing
+    assert last_row(path) is None
+    path.write_text(",".join(CSV_FIELDS) + "\n")  # a header and no row yet
+    assert last_row(path) is None

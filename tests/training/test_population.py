@@ -12,8 +12,11 @@ import pytest
 from dasmr.training.checkpoint import latest_checkpoint
 from dasmr.training.population import (
     POPULATION_JSON,
+    STOPPED,
     Member,
+    MemberFailedError,
     assign_cores,
+    check_exit_codes,
     member_dir,
     plan_members,
     select_member,
@@ -99,6 +102,20 @@ def test_the_selection_is_recorded(tmp_path):
     assert json.loads((tmp_path / POPULATION_JSON).read_text()) == record
     assert record["kept"] == "run-s1"
     assert [m["best_validation"]["success_rate"] for m in record["members"]] == [70.0, 85.0]
+
+
+def test_exit_codes_tell_finished_stopped_and_failed_members(tmp_path):
+    config = smoke()
+    members = [
+        Member(replace(config, algo=replace(config.algo, seed=s)), member_dir(tmp_path, s), (i,))
+        for i, s in enumerate((1, 2))
+    ]
+    assert check_exit_codes(members, [0, 0])
+    assert not check_exit_codes(members, [0, STOPPED])
+    with pytest.raises(MemberFailedError, match=r"seed 2's training failed \(exit code 1;.*run-s2 is kept"):
+        check_exit_codes(members, [STOPPED, 1])
+    with pytest.raises(MemberFailedError, match="seed 1's training failed"):
+        check_exit_codes(members, [-9, 0])  # killed, e.g. by the kernel when out of memory
 
 
 @pytest.mark.skipif(not TWO_CORES, reason="a two-seed population needs two CPU cores")

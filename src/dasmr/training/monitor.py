@@ -98,6 +98,18 @@ def append_row(path: Path, fields: tuple[str, ...], row: dict[str, Any]) -> None
         writer.writerow(row)
 
 
+def last_row(path: Path) -> dict[str, str] | None:
+    """The newest complete row of a run's CSV log, keyed by its header; ``None`` while the file is
+    missing, holds no row yet, or ends in a row another process is still writing (too few fields)."""
+    if not path.is_file():
+        return None
+    with open(path, newline="") as handle:
+        rows = list(csv.reader(handle))
+    if len(rows) < 2 or len(rows[-1]) != len(rows[0]):
+        return None
+    return dict(zip(rows[0], rows[-1], strict=True))
+
+
 def drop_rows_after(path: Path, fields: tuple[str, ...], step: int, restval: str = "") -> None:
     """Keep only the rows of a run's CSV log with ``steps <= step`` (a resume from that step).
 

@@ -30,7 +30,7 @@ from typing import Any
 from tqdm import tqdm
 
 from dasmr.training.config import RunConfig
-from dasmr.training.monitor import CSV_NAME
+from dasmr.training.monitor import CSV_NAME, last_row
 from dasmr.training.rundir import CONFIG, load_run_config
 from dasmr.training.validation_log import BEST_META, ValidationRow, read_best_row
 
@@ -45,6 +45,10 @@ POLL_S = 5.0
 """How often the parent reads the members' progress [s]."""
 STOPPED = 130
 """Exit code of a member stopped by a signal after saving its checkpoint."""
+
+
+class MemberFailedError(RuntimeError):
+    """A member's training process ended with an error (not a finish, not a stop by a signal)."""
 
 
 @dataclass(frozen=True)
@@ -164,13 +168,21 @@ def train_population(
             signal.signal(sig, handler)
         for bar in bars:
             bar.close()
-    for m, p in zip(members, processes, strict=True):
-        if p.exitcode not in (0, STOPPED):
-            raise RuntimeError(
-                f"seed {m.seed}'s training failed (exit code {p.exitcode}; its output is above); "
-                f"{m.run_dir} is kept: run the same command again to resume it"
+    finished = check_exit_codes(members, [p.exitcode for p in processes])
+    return PopulationResult(tuple(members), finished=finished)
+
+
+def check_exit_codes(members: Sequence[Member], exit_codes: Sequence[int | None]) -> bool:
+    """Whether every member finished (exit code 0). A member stopped by a signal after its
+    checkpoint (:data:`STOPPED`) is unfinished, not failed; any other exit code raises
+    :class:`MemberFailedError` naming the first such member."""
+    for member, code in zip(members, exit_codes, strict=True):
+        if code not in (0, STOPPED):
+            raise MemberFailedError(
+                f"seed {member.seed}'s training failed (exit code {code}; its output is above); "
+                f"{member.run_dir} is kept: run the same command again to resume it"
             )
-    return PopulationResult(tuple(members), finished=all(p.exitcode == 0 for p in processes))
+    return all(code == 0 for code in exit_codes)
 
 
 def _train_member(config: RunConfig, run_dir: Path, cores: tuple[int, ...]) -> None:
@@ -201,7 +213,7 @@ def _bar(member: Member, position: int, progress: bool) -> tqdm:
 
 def _show(bar: tqdm, member: Member) -> None:
     """Move a member's bar to its newest logged step, with its training and best validation SR."""
-    row = _last_progress_row(member.run_dir)
+    row = last_row(member.run_dir / CSV_NAME)
     if row is None:
         return
     bar.update(max(0, int(row["steps"]) - bar.n))
@@ -210,17 +222,6 @@ def _show(bar: tqdm, member: Member) -> None:
     if best is not None:
         postfix["best_val_SR"] = f"{best.success_rate:.0f}%@{best.steps}"
     bar.set_postfix(postfix)
-
-
-def _last_progress_row(run_dir: Path) -> dict[str, str] | None:
-    path = run_dir / CSV_NAME
-    if not path.is_file():
-        return None
-    lines = path.read_text().splitlines()
-    if len(lines) < 2:
-        return None
-    header, last = lines[0].split(","), lines[-1].split(",")
-    return dict(zip(header, last, strict=True)) if len(last) == len(header) else None
 
 
 def select_member(run_dirs: Sequence[Path]) -> Path:
