@@ -181,18 +181,23 @@ def _plan(args: argparse.Namespace) -> int:
 def _reproduce(args: argparse.Namespace) -> int:
     from dasmr.evaluation.reproduce import reproduce
     from dasmr.training.config import apply_overrides
+    from dasmr.training.population import MemberFailedError
     from dasmr.training.presets import preset
 
     if args.seeds and any(item.startswith("algo.seed=") for item in args.set):
         raise ValueError("--seeds gives every run its seed: leave out --set algo.seed=N")
     config = apply_overrides(preset(args.preset), args.set)
-    report = reproduce(
-        config,
-        Path(args.out or f"reports/{args.preset}"),
-        args.episodes,
-        progress=not args.no_progress,
-        seeds=args.seeds or (),
-    )
+    try:
+        report = reproduce(
+            config,
+            Path(args.out or f"reports/{args.preset}"),
+            args.episodes,
+            progress=not args.no_progress,
+            seeds=args.seeds or (),
+        )
+    except MemberFailedError as err:  # only a population raises it, so only here is it caught
+        print(f"dasmr reproduce: error: {err}", file=sys.stderr)
+        return 1
     if not report.finished:
         print(f"training stopped; run the same command again to resume ({report.folder})")
         return 130
@@ -355,17 +360,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``dasmr`` console script."""
-    from dasmr.training.population import MemberFailedError
-
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
     except (ValueError, FileExistsError, FileNotFoundError) as err:
         print(f"dasmr {args.command}: error: {err}", file=sys.stderr)
         return 2
-    except MemberFailedError as err:
-        print(f"dasmr {args.command}: error: {err}", file=sys.stderr)
-        return 1
 
 
 if __name__ == "__main__":
