@@ -366,13 +366,10 @@ def test_a_late_discount_reaches_the_critic_update_from_its_step(tmp_path, monke
     assert (config.algo.gamma, config.algo.gamma_late) == (0.99, 0.997)
 
 
-def test_a_late_critic_target_pessimism_reaches_the_update_from_its_step(tmp_path, monkeypatch):
-    """Update phases before the late step run SBX's own update (the critics' minimum), those from
-    it on the jitted loop of the subclass bootstrapping from their mean; a resume may switch it
-    on; the saved model does not keep it, and the config records it."""
+def _record_pessimism_phases(monkeypatch) -> list[tuple[int, float, type | None, type]]:
+    """Each CrossQ update phase from now on, as (step, the model's pessimism, the subclass whose
+    jitted loop it runs or None for SBX's own, the model's class)."""
     from sbx import CrossQ
-
-    from dasmr.training.critic_target import with_pessimism
 
     phases: list[tuple[int, float, type | None, type]] = []
     sbx_train = CrossQ.train
@@ -384,6 +381,30 @@ def test_a_late_critic_target_pessimism_reaches_the_update_from_its_step(tmp_pat
         sbx_train(self, gradient_steps, batch_size)
 
     monkeypatch.setattr(CrossQ, "train", recording)
+    return phases
+
+
+def test_a_run_long_critic_target_pessimism_reaches_every_update(tmp_path, monkeypatch):
+    """A pessimism set for the whole run: from the first update on, every phase runs the jitted
+    loop of the subclass bootstrapping from the blend, never SBX's own minimum."""
+    from dasmr.training.critic_target import with_pessimism
+
+    phases = _record_pessimism_phases(monkeypatch)
+    run_dir = tmp_path / "run"
+    train(apply_overrides(smoke(), ["algo.critic_target_pessimism=0.5"]), run_dir, progress=False)
+    assert phases and phases[0][0] <= smoke().algo.learning_starts + smoke().algo.train_freq
+    assert all(p == 0.5 and variant is with_pessimism(trained, 0.5) for _, p, variant, trained in phases)
+    config = load_run_config(run_dir)
+    assert (config.algo.critic_target_pessimism, config.algo.critic_target_pessimism_late) == (0.5, None)
+
+
+def test_a_late_critic_target_pessimism_reaches_the_update_from_its_step(tmp_path, monkeypatch):
+    """Update phases before the late step run SBX's own update (the critics' minimum), those from
+    it on the jitted loop of the subclass bootstrapping from their mean; a resume may switch it
+    on; the saved model does not keep it, and the config records it."""
+    from dasmr.training.critic_target import with_pessimism
+
+    phases = _record_pessimism_phases(monkeypatch)
     run_dir = tmp_path / "run"
     late = ["algo.critic_target_pessimism_late=0", "algo.critic_target_pessimism_late_start_fraction=0.625"]
     first = _train_then_resume(run_dir, late, phases)

@@ -133,23 +133,23 @@ def fast() -> RunConfig:
       nine pairs give 90.4 / 93.6 % against 89.1 / 93.6 %, collisions 1.2 / 0.4 % against
       1.4 / 1.2 %, and 53 failures behind the obstacle against 69: the setting stays for the
       collisions and the goals behind the obstacle; its gain in SR is within the seeds' spread.
-    * the critics' TD targets bootstrap from the midpoint of their minimum and mean
-      (``algo.critic_target_pessimism`` 0.5) instead of the minimum, from the run's start: the
-      minimum is biased low and the bias compounds through the bootstrap, so by 500k the
-      preset's critics sat 3-7 times below the return of never arriving, the weakest runs lowest,
-      with the entropy coefficient climbing to 0.2. From 250k on first (session 51): forks of the
-      preset's 250k checkpoints on seeds 10, 5, 11, 12, 13 and 14 kept 87.8 / 92.2 % against the
-      runs' own second halves' 84.0 / 88.2 % (rows 189-194 of docs/training.md), their critics at
-      1.1-1.5 times the level of never arriving at 500k. Run from scratch that preset kept
-      93 / 96, 62 / 59 and 84 / 90 % on seeds 9527, 15 and 16 (rows 195-197): the first half,
-      still on the minimum, is where runs were lost (seed 15 validated at 8 / 34 % at 250k). The
-      blend from the start on seeds 15, 16, 13 and 14 kept 63 / 70, 87 / 92, 90 / 95 and
-      93 / 98 % (83.25 / 88.75 % against 78.0 / 79.5 % for the same seeds' runs on the minimum
-      in the first half, no seed worse; rows 198-201, 196-197, 183-184), the 250k validations
-      6-36 points higher, the first-half critic loss at 1.3-8 against 14-253 and the critics at
-      0.7-1.4 times the level of never arriving at 250k against 1.6-5.2 times. The critics' mean
-      (0) overestimates: its forks of seeds 10 and 5 fell 12-66 points behind by 350k and were
-      stopped (rows 187-188).
+    * from 250k on, the critics' TD targets bootstrap from the midpoint of their minimum and mean
+      (``algo.critic_target_pessimism_late`` 0.5) instead of the minimum: the minimum is biased
+      low and the bias compounds through the bootstrap, so by 500k the preset's critics sat 3-7
+      times below the return of never arriving, the weakest runs lowest, with the entropy
+      coefficient climbing to 0.2. Forks of the preset's 250k checkpoints on seeds 10, 5, 11, 12,
+      13 and 14 kept 89 / 94, 90 / 97, 89 / 94, 91 / 97, 76 / 77 and 92 / 94 % against the runs'
+      own second halves' 77 / 87, 78 / 83, 90 / 92, 93 / 98, 72 / 74 and 94 / 95 % (mean
+      87.8 / 92.2 against 84.0 / 88.2 %, SPL 0.78 / 0.83 against 0.75 / 0.81; rows 189-194 of
+      docs/training.md), their critics at 1.1-1.5 times the level of never arriving at 500k and
+      the coefficient at 0.01-0.03. Collisions rose, 2.7 / 2.0 % against 1.5 / 0.8 %, most of it
+      seed 13's (8 / 8 %), whose first half never took off. The critics' mean (0) overestimates:
+      its forks of seeds 10 and 5 fell 12-66 points behind by 350k and were stopped (rows
+      187-188). The midpoint from the run's start instead (``algo.critic_target_pessimism`` 0.5)
+      kept 63 / 70, 87 / 92, 90 / 95 and 93 / 98 % on seeds 15, 16, 13 and 14, but seed 9527's
+      main job never took off (6 / 14 % validated at 250k) and kept 38 / 41 % where the preset's
+      kept 93 / 96 %: 74.2 / 79.2 % over the five seeds against 81.0 / 82.8 % for their runs of
+      the minimum in the first half (rows 195-202): not adopted.
     """
     return RunConfig(
         algo=AlgoConfig(
@@ -165,7 +165,7 @@ def fast() -> RunConfig:
             greedy_episode_start_fraction=0.5,
             exploration_noise_exponent=1.0,
             exploration_noise_end_fraction=0.5,
-            critic_target_pessimism=0.5,
+            critic_target_pessimism_late=0.5,
         ),
         her=HerConfig(relabelled_success_terminates=True),
         networks=NetworkConfig(critic_units=(256, 256), goal_frame_features=True),
