@@ -9,6 +9,8 @@ from PIL import Image
 
 from dasmr.cli import main
 from dasmr.evaluation.episode import EpisodeRecord
+from dasmr.training.checkpoint import latest_checkpoint
+from dasmr.training.validation_log import ValidationRow, read_validation_rows
 
 
 def nonblank(path) -> bool:
@@ -247,3 +249,32 @@ def test_reproduce_with_seeds_reports_the_member_that_validated_best(tmp_path, c
     assert main([*args, "--seeds", "1"]) == 2
     assert main([*args, "--seeds", "1", "2", "--set", "algo.seed=3"]) == 2
     assert "leave out --set algo.seed" in capsys.readouterr().err
+    assert main([*args, "--select-at", "300"]) == 2
+    assert "--select-at chooses among seeds: give two or more with --seeds" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="a two-seed population needs two CPU cores")
+def test_reproduce_selecting_at_a_step_trains_only_the_chosen_member_on(tmp_path, capsys):
+    out = tmp_path / "report"
+    args = ["reproduce", "--preset", "smoke", "--episodes", "2", "--out", str(out), "--no-progress"]
+    args += ["--set", "algo.total_timesteps=900", "--seeds", "1", "2", "--select-at", "300"]
+    assert main(args) == 0
+    record = json.loads((out / "population.json").read_text())
+    kept = record["kept"]
+    assert record["select_at_step"] == 300 and f"kept {out / kept}" in capsys.readouterr().out
+    (other,) = {"run-s1", "run-s2"} - {kept}
+    # The other member stopped where the two were compared, validated there and resumable.
+    stop = latest_checkpoint(out / other).step
+    assert 300 <= stop < 900 and not (out / other / "model.zip").exists()
+    assert [r.steps for r in read_validation_rows(out / other / "validation.csv")] == [stop]
+    # The kept one validated better there, went on to the end, and is the one reported.
+    at_selection = {m["run_dir"]: ValidationRow(**m["best_validation"]) for m in record["members"]}
+    assert not at_selection[other].beats(at_selection[kept])
+    assert (out / kept / "model.zip").is_file() and latest_checkpoint(out / kept).step >= 900
+    assert read_validation_rows(out / kept / "validation.csv")[-1].steps >= 900
+    assert f"| {kept}-best | unseen |" in (out / "table.md").read_text()
+    assert main(args) == 0  # a finished selection is kept: nothing trains again
+    assert json.loads((out / "population.json").read_text()) == record
+    assert latest_checkpoint(out / other).step == stop
+    assert main([*args[:-1], "100"]) == 2  # before the first validation (step 300)
+    assert "must lie from the run's first validation (step 300)" in capsys.readouterr().err

@@ -186,6 +186,8 @@ def _reproduce(args: argparse.Namespace) -> int:
 
     if args.seeds and any(item.startswith("algo.seed=") for item in args.set):
         raise ValueError("--seeds gives every run its seed: leave out --set algo.seed=N")
+    if args.select_at is not None and not args.seeds:
+        raise ValueError("--select-at chooses among seeds: give two or more with --seeds")
     config = apply_overrides(preset(args.preset), args.set)
     try:
         report = reproduce(
@@ -194,6 +196,7 @@ def _reproduce(args: argparse.Namespace) -> int:
             args.episodes,
             progress=not args.no_progress,
             seeds=args.seeds or (),
+            select_at_step=args.select_at,
         )
     except MemberFailedError as err:  # only a population raises it, so only here is it caught
         print(f"dasmr reproduce: error: {err}", file=sys.stderr)
@@ -352,6 +355,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="SEED",
         help="train one run per seed side by side (one group of CPU cores each) and report the "
         "one that validated best, e.g. --seeds 9527 5 on a 2-core machine",
+    )
+    q.add_argument(
+        "--select-at",
+        type=int,
+        metavar="STEP",
+        help="with --seeds: train the runs side by side to STEP only, then the one that validated "
+        "best by then on alone to the end, on all the cores, e.g. --select-at 250000 for fast",
     )
     q.add_argument("--no-progress", action="store_true")
     q.set_defaults(func=_reproduce)

@@ -19,6 +19,7 @@ from dasmr.training.population import (
     check_exit_codes,
     member_dir,
     plan_members,
+    recorded_selection,
     select_member,
     train_population,
     write_selection,
@@ -70,6 +71,32 @@ def test_a_population_needs_validation(tmp_path):
         plan_members(config, tmp_path, [1, 2], [0, 1])
 
 
+def test_a_selection_step_must_follow_a_validation_and_come_before_the_end(tmp_path):
+    config = smoke()  # 600 steps, validated every 300 from the start
+    late = replace(
+        config,
+        algo=replace(config.algo, total_timesteps=1200),
+        validation=replace(config.validation, start_fraction=0.6),  # from 720: the window at 900
+    )
+    assert len(plan_members(config, tmp_path, [1, 2], [0, 1], select_at_step=300)) == 2
+    assert len(plan_members(late, tmp_path, [1, 2], [0, 1], select_at_step=900)) == 2
+    for cfg, step, first in ((config, 299, 300), (config, 600, 300), (late, 600, 900)):
+        with pytest.raises(ValueError, match=rf"selection step {step} must lie from .* \(step {first}\)"):
+            plan_members(cfg, tmp_path, [1, 2], [0, 1], select_at_step=step)
+
+
+def test_a_recorded_selection_is_found_only_for_its_step_and_members(tmp_path):
+    config = smoke()
+    members = [Member(config, best(tmp_path / f"run-s{s}", sr), (s,)) for s, sr in ((0, 70.0), (1, 85.0))]
+    assert recorded_selection(tmp_path, members, 300) is None  # nothing recorded yet
+    write_selection(tmp_path, members, members[1].run_dir, select_at_step=300)
+    assert recorded_selection(tmp_path, members, 300) == members[1].run_dir
+    assert recorded_selection(tmp_path, members, 400) is None
+    assert recorded_selection(tmp_path, members[:1], 300) is None
+    write_selection(tmp_path, members, members[1].run_dir)  # a selection at the end
+    assert recorded_selection(tmp_path, members, 300) is None
+
+
 def test_a_member_directory_with_another_config_is_refused_and_kept(tmp_path):
     config = smoke()
     other = replace(config, algo=replace(config.algo, seed=1, learning_rate=1e-4))
@@ -100,7 +127,7 @@ def test_the_selection_is_recorded(tmp_path):
     members = [Member(config, best(tmp_path / f"run-s{s}", sr), (s,)) for s, sr in ((0, 70.0), (1, 85.0))]
     record = write_selection(tmp_path, members, members[1].run_dir)
     assert json.loads((tmp_path / POPULATION_JSON).read_text()) == record
-    assert record["kept"] == "run-s1"
+    assert record["kept"] == "run-s1" and record["select_at_step"] is None
     assert [m["best_validation"]["success_rate"] for m in record["members"]] == [70.0, 85.0]
 
 

@@ -322,6 +322,22 @@ def test_a_late_entropy_target_steers_the_coefficient_from_its_step(tmp_path, mo
     assert coefficients["late"] < coefficients["plain"]
 
 
+def test_a_run_stopped_at_a_step_validates_there_and_resumes_as_one_run(tmp_path):
+    """The stop of a population's selection step: a checkpoint and a validation at the first
+    rollout start from that step, no final model; the resume validates on the same grid."""
+    from dasmr.training.callbacks import StopOnSignal
+
+    run_dir = tmp_path / "run"
+    stopped = train(smoke(), run_dir, progress=False, stop_at_step=300)  # validated every 300
+    assert not stopped.finished and stopped.stop_reason == StopOnSignal.STEP_REACHED
+    assert stopped.steps == latest_checkpoint(run_dir).step == 300
+    assert [r.steps for r in read_validation_rows(run_dir / VALIDATION_CSV)] == [300]
+    assert not (run_dir / "model.zip").exists()
+    resumed = train(None, run_dir, resume=True, progress=False)
+    assert resumed.finished and resumed.steps == smoke().algo.total_timesteps
+    assert [r.steps for r in read_validation_rows(run_dir / VALIDATION_CSV)] == [300, 600]
+
+
 def _train_then_resume(run_dir: Path, overrides: list[str], records: list) -> list:
     """The smoke preset trained to 400 steps into ``run_dir``, then resumed to 800 with
     ``overrides``: returns what ``records`` held after the first 400 steps, and leaves it holding

@@ -5,7 +5,8 @@ validated one (``eval/``, with Table II as ``table.md``), the training curves (`
 a trajectory figure of the best model's first unseen episodes (``trajectories.png``). An
 interrupted reproduction continues with the same command: the run resumes from its newest
 checkpoint. With several seeds (``--seeds``) one run per seed trains side by side and the
-report is the one that validated best.
+report is the one that validated best (with ``--select-at``: validated best at that step, the
+only one trained on from there).
 """
 
 from __future__ import annotations
@@ -42,21 +43,29 @@ def reproduce(
     episodes: int = 100,
     progress: bool = True,
     seeds: Sequence[int] = (),
+    select_at_step: int | None = None,
 ) -> Report:
     """Train (or resume) into ``folder/run``, then evaluate and draw into ``folder``.
 
     ``seeds`` (two or more): train one run per seed side by side instead, one group of CPU cores
     each, into ``folder/run-s<seed>`` (:mod:`dasmr.training.population`), and report the run
     whose best actor validated best; ``population.json`` records every member's validation.
+    ``select_at_step`` (with ``seeds``): compare the members there, and train only the one that
+    validated best on to the end (:func:`~dasmr.training.population.train_population`).
     """
     folder = Path(folder)
+    if select_at_step is not None and not seeds:
+        raise ValueError("a selection step chooses among seeds: give two or more seeds with it")
     if seeds:
-        population = train_population(config, folder, seeds, progress=progress)
+        population = train_population(config, folder, seeds, progress=progress, select_at_step=select_at_step)
         if not population.finished:
             return Report(folder, "", finished=False)
         run_dirs = [m.run_dir for m in population.members]
-        run_dir = select_member(run_dirs)
-        write_selection(folder, population.members, run_dir)
+        if population.kept is not None:
+            run_dir = population.kept  # chosen, and recorded, at the selection step
+        else:
+            run_dir = select_member(run_dirs)
+            write_selection(folder, population.members, run_dir)
     else:
         run_dir = folder / "run"
         run_dirs = [run_dir]

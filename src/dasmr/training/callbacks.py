@@ -34,6 +34,7 @@ from dasmr.training.validation_log import (
     CURRENT,
     ValidationLog,
     ValidationRow,
+    first_validation_step,
     validation_due,
 )
 
@@ -180,7 +181,7 @@ class Validator(BaseCallback):
         when training starts (0, every validation, for a validator used outside training)."""
         self.every = config.every_steps
         self.start_fraction = config.start_fraction
-        self.validate_from = 0.0
+        self.validate_from = 0
         """Windows of ``every`` steps that begin before this step are not validated; set from the
         run's total when training starts, as :attr:`average_from` is."""
         self.in_background = config.in_background
@@ -206,7 +207,8 @@ class Validator(BaseCallback):
         # SB3 hands callbacks the run's whole total (a resume's remaining steps plus those done),
         # so a resume with a new total moves the start with it.
         total = int(self.locals["total_timesteps"])
-        self.validate_from = self.start_fraction * total
+        if self.every > 0:
+            self.validate_from = first_validation_step(self.every, self.start_fraction, total)
         self.average_from = self.average_start_fraction * total
 
     def _on_rollout_start(self) -> None:
@@ -217,10 +219,7 @@ class Validator(BaseCallback):
         step = self.model.num_timesteps
         # A window is validated if it begins at or after the start: the same grid as a run
         # validating throughout, resumed or not.
-        if (
-            validation_due(step, self.last_step, self.every)
-            and step // self.every * self.every >= self.validate_from
-        ):
+        if validation_due(step, self.last_step, self.every) and step >= self.validate_from:
             self.validate()
 
     def _on_step(self) -> bool:
@@ -400,14 +399,21 @@ class ProgressBar(BaseCallback):
 
 
 class StopOnSignal(BaseCallback):
-    """Records the first SIGINT/SIGTERM; :class:`Checkpointer` then saves and stops cleanly.
+    """Records the first SIGINT/SIGTERM, or the first rollout start at or after
+    ``stop_at_step``; :class:`Checkpointer` then saves and stops cleanly.
 
-    A second signal interrupts at once (KeyboardInterrupt), for a user who really wants out.
+    A second signal interrupts at once (KeyboardInterrupt), for a user who really wants out. It
+    must come before the checkpointer in the callback list, so that the stop at a step is saved at
+    that same rollout start (where the validator, after the checkpointer, still validates it).
     """
 
-    def __init__(self) -> None:
+    STEP_REACHED = "stop_at_step"
+    """The stop reason once ``stop_at_step`` is reached."""
+
+    def __init__(self, stop_at_step: int | None = None) -> None:
         super().__init__()
         self.requested: str | None = None
+        self.stop_at_step = stop_at_step
         self._previous: dict[int, Any] = {}
 
     def _handler(self, signum: int, frame: FrameType | None) -> None:
@@ -419,6 +425,11 @@ class StopOnSignal(BaseCallback):
     def _on_training_start(self) -> None:
         for sig in (signal.SIGINT, signal.SIGTERM):
             self._previous[sig] = signal.signal(sig, self._handler)
+
+    def _on_rollout_start(self) -> None:
+        reached = self.stop_at_step is not None and self.num_timesteps >= self.stop_at_step
+        if reached and self.requested is None:
+            self.requested = self.STEP_REACHED
 
     def _on_step(self) -> bool:
         return True

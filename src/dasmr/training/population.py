@@ -11,6 +11,13 @@ on the held-out validation goals is kept: the validation goals choose (the rule 
 Each member trains in its own process (``spawn``: a fresh interpreter, so JAX starts with that
 member's thread settings), pinned to its cores, in its own run directory; an interrupted
 population continues member by member from their checkpoints.
+
+With a selection step (``select_at_step``, ``dasmr reproduce --select-at``) the members train
+side by side only to that step, where each validates; the one that validated best is recorded
+and trains on alone to the end, on all the cores, while the others stay stopped there
+(resumable with ``dasmr train --resume``). Why: a run of ``fast`` is lost or won in its first
+half (docs/training.md, session 52: seed 15 validated 8 / 34 % at 250k and kept 62 / 59 %), and
+one run's second half on two cores costs about half of two side by side on one core each.
 """
 
 from __future__ import annotations
@@ -29,10 +36,11 @@ from typing import Any
 
 from tqdm import tqdm
 
+from dasmr.training.checkpoint import latest_checkpoint
 from dasmr.training.config import RunConfig
 from dasmr.training.monitor import CSV_NAME, last_row
 from dasmr.training.rundir import CONFIG, load_run_config
-from dasmr.training.validation_log import BEST_META, ValidationRow, read_best_row
+from dasmr.training.validation_log import BEST_META, ValidationRow, first_validation_step, read_best_row
 
 POPULATION_JSON = "population.json"
 """The selection's record in the population's folder: every member's best validation and which
@@ -71,7 +79,10 @@ class PopulationResult:
 
     members: tuple[Member, ...]
     finished: bool
-    """True when every member reached its total_timesteps; False when stopped by a signal."""
+    """True when every member reached its total_timesteps (with a selection step: the kept one);
+    False when stopped by a signal."""
+    kept: Path | None = None
+    """With a selection step: the run directory of the member chosen there."""
 
 
 def member_dir(folder: Path, seed: int) -> Path:
@@ -97,18 +108,35 @@ def assign_cores(count: int, cores: Sequence[int]) -> list[tuple[int, ...]]:
     return groups
 
 
-def plan_members(config: RunConfig, folder: Path, seeds: Sequence[int], cores: Sequence[int]) -> list[Member]:
+def plan_members(
+    config: RunConfig,
+    folder: Path,
+    seeds: Sequence[int],
+    cores: Sequence[int],
+    select_at_step: int | None = None,
+) -> list[Member]:
     """The members of a population of ``config`` over ``seeds``, checked against what ``folder``
-    already holds (a member's existing run must have that member's config: it is resumed)."""
+    already holds (a member's existing run must have that member's config: it is resumed), and
+    ``select_at_step`` against the config's validations."""
     if len(seeds) < 2:
         raise ValueError(f"a population needs two or more seeds, got {list(seeds)}")
     if len(set(seeds)) != len(seeds):
         raise ValueError(f"the seeds of a population must differ, got {list(seeds)}")
-    if config.validation.every_steps <= 0:
+    v, total = config.validation, config.algo.total_timesteps
+    if v.every_steps <= 0:
         raise ValueError(
             "a population keeps the member that validated best: leave validation on "
             "(validation.every_steps > 0)"
         )
+    if select_at_step is not None:
+        first = first_validation_step(v.every_steps, v.start_fraction, total)
+        if not first <= select_at_step < total:
+            hint = f"e.g. --select-at {first}" if first < total else "validate earlier in the run"
+            raise ValueError(
+                f"the selection step {select_at_step} must lie from the run's first validation "
+                f"(step {first}) to before its end (step {total}): the members are compared by "
+                f"their validations up to it; {hint}"
+            )
     members = [
         Member(replace(config, algo=replace(config.algo, seed=seed)), member_dir(folder, seed), group)
         for seed, group in zip(seeds, assign_cores(len(seeds), cores), strict=True)
@@ -130,16 +158,45 @@ def train_population(
     *,
     progress: bool = True,
     cores: Sequence[int] | None = None,
+    select_at_step: int | None = None,
 ) -> PopulationResult:
     """Train ``config`` once per seed, side by side, into ``folder/run-s<seed>`` (each resumed
     from its newest checkpoint when it exists). ``cores``: the CPU cores to share out (default:
     those this process may use). Ctrl-C (or SIGTERM) is passed on to every member, which saves
-    a checkpoint and stops; a second one aborts them."""
+    a checkpoint and stops; a second one aborts them.
+
+    ``select_at_step``: the members train side by side to that step only; the one that validated
+    best by then is recorded in ``population.json`` and trains on to the end in this process
+    (with its cores and threads, not one member's), the others stay stopped there. A population
+    resumed after its selection goes on with the recorded member."""
+    folder = Path(folder)
     available = sorted(os.sched_getaffinity(0)) if cores is None else list(cores)
-    members = plan_members(config, Path(folder), seeds, available)
+    members = plan_members(config, folder, seeds, available, select_at_step)
+    if select_at_step is None:
+        return PopulationResult(tuple(members), finished=_train_side_by_side(members, progress, None))
+    kept = recorded_selection(folder, members, select_at_step)
+    if kept is None:
+        behind = [m for m in members if _checkpoint_step(m.run_dir) < select_at_step]
+        if behind:
+            _train_side_by_side(behind, progress, select_at_step)
+        if any(_checkpoint_step(m.run_dir) < select_at_step for m in members):
+            return PopulationResult(tuple(members), finished=False)  # stopped by a signal
+        kept = select_member([m.run_dir for m in members])
+        write_selection(folder, members, kept, select_at_step)
+    from dasmr.training.train import train  # here: a member's process must set XLA flags first
+
+    result = train(None, kept, resume=True, progress=progress)
+    return PopulationResult(tuple(members), finished=result.finished, kept=kept)
+
+
+def _train_side_by_side(members: Sequence[Member], progress: bool, stop_at_step: int | None) -> bool:
+    """Train ``members`` in one process each, to ``stop_at_step`` or their end; whether all
+    finished (:func:`check_exit_codes`)."""
     context = multiprocessing.get_context("spawn")
     processes = [
-        context.Process(target=_train_member, args=(m.config, m.run_dir, m.cores), name=f"seed {m.seed}")
+        context.Process(
+            target=_train_member, args=(m.config, m.run_dir, m.cores, stop_at_step), name=f"seed {m.seed}"
+        )
         for m in members
     ]
     previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
@@ -168,8 +225,26 @@ def train_population(
             signal.signal(sig, handler)
         for bar in bars:
             bar.close()
-    finished = check_exit_codes(members, [p.exitcode for p in processes])
-    return PopulationResult(tuple(members), finished=finished)
+    return check_exit_codes(members, [p.exitcode for p in processes])
+
+
+def _checkpoint_step(run_dir: Path) -> int:
+    """The step of a run's newest checkpoint; -1 before its first (or before the run exists)."""
+    checkpoint = latest_checkpoint(run_dir) if run_dir.is_dir() else None
+    return checkpoint.step if checkpoint is not None else -1
+
+
+def recorded_selection(folder: Path, members: Sequence[Member], select_at_step: int) -> Path | None:
+    """The member a selection at ``select_at_step`` already chose, as ``population.json`` records
+    it; None when it records no such selection among these members."""
+    path = Path(folder) / POPULATION_JSON
+    if not path.is_file():
+        return None
+    record = json.loads(path.read_text())
+    names = {m.run_dir.name: m.run_dir for m in members}
+    if record.get("select_at_step") != select_at_step or record.get("kept") not in names:
+        return None
+    return names[record["kept"]]
 
 
 def check_exit_codes(members: Sequence[Member], exit_codes: Sequence[int | None]) -> bool:
@@ -185,8 +260,9 @@ def check_exit_codes(members: Sequence[Member], exit_codes: Sequence[int | None]
     return all(code == 0 for code in exit_codes)
 
 
-def _train_member(config: RunConfig, run_dir: Path, cores: tuple[int, ...]) -> None:
-    """A member's process: pin it, set its XLA threads, then train (or resume) its run."""
+def _train_member(config: RunConfig, run_dir: Path, cores: tuple[int, ...], stop_at_step: int | None) -> None:
+    """A member's process: pin it, set its XLA threads, then train (or resume) its run, to
+    ``stop_at_step`` or its end."""
     os.setpgrp()  # Ctrl-C reaches the parent alone, which passes it on once to each member.
     os.sched_setaffinity(0, cores)
     if len(cores) == 1:
@@ -194,7 +270,8 @@ def _train_member(config: RunConfig, run_dir: Path, cores: tuple[int, ...]) -> N
     from dasmr.training.train import train  # after the flags: importing it starts JAX
 
     resume = (run_dir / CONFIG).is_file()
-    result = train(None if resume else config, run_dir, resume=resume, progress=False)
+    config_or_none = None if resume else config
+    result = train(config_or_none, run_dir, resume=resume, progress=False, stop_at_step=stop_at_step)
     sys.exit(0 if result.finished else STOPPED)
 
 
@@ -239,11 +316,16 @@ def select_member(run_dirs: Sequence[Path]) -> Path:
     return chosen
 
 
-def write_selection(folder: Path, members: Sequence[Member], kept: Path) -> dict[str, Any]:
-    """Record every member's best validation and the kept member in ``folder/population.json``."""
+def write_selection(
+    folder: Path, members: Sequence[Member], kept: Path, select_at_step: int | None = None
+) -> dict[str, Any]:
+    """Record every member's best validation and the kept member in ``folder/population.json``
+    (with ``select_at_step``: the step where the members were compared, before the kept one
+    trained on)."""
     record: dict[str, Any] = {
         "kept": Path(kept).name,
         "rule": "best validation success rate, then fewest collisions, then lowest final error",
+        "select_at_step": select_at_step,
         "members": [
             {
                 "seed": m.seed,

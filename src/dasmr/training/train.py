@@ -56,8 +56,10 @@ class TrainResult:
     run_dir: Path
     steps: int
     finished: bool
-    """True when the run reached its total_timesteps; False when stopped by a signal."""
+    """True when the run reached its total_timesteps; False when stopped by a signal or at
+    ``stop_at_step``."""
     stop_reason: str | None
+    """The signal's name, :attr:`StopOnSignal.STEP_REACHED`, or None for a finished run."""
 
 
 def set_step_settings(model: OffPolicyAlgorithm, config: RunConfig) -> None:
@@ -152,6 +154,7 @@ def train(
     progress: bool = True,
     total_timesteps: int | None = None,
     overrides: Sequence[str] = (),
+    stop_at_step: int | None = None,
 ) -> TrainResult:
     """Train (or continue training) a policy into ``run_dir``.
 
@@ -163,7 +166,10 @@ def train(
     may change its learning-rate schedule, its share of greedy episodes, where coloured noise
     ends, its late entropy target, discount factor and number of relabelled goals
     (:data:`~dasmr.training.rundir.RESUME_SETTINGS`);
-    config.json records both.
+    config.json records both. ``stop_at_step``: stop as a signal would (a checkpoint, then
+    ``finished`` False, ``stop_reason`` :attr:`StopOnSignal.STEP_REACHED`) at the first rollout
+    start at or after that step, which a validation due there still validates; the run's
+    schedules stay those of its whole total, so a resume goes on as if it had never stopped.
     """
     # 1. The run directory and the resolved config.
     run_dir = Path(run_dir)
@@ -225,7 +231,7 @@ def train(
         if saved_average is not None and saved_average.is_file():
             average.restore(saved_average.read_bytes())
     episodes = EpisodeLogger(log)
-    stopper = StopOnSignal()
+    stopper = StopOnSignal(stop_at_step)
     checkpointer = Checkpointer(
         run_dir, config.log.checkpoint_every_steps, config.log.keep_checkpoints, episodes, stopper, average
     )

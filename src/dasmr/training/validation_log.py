@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -113,6 +114,14 @@ def validation_due(step: int, last_validated_step: int, every_steps: int) -> boo
     validation (0 when it has none): validations land once per window, at 25k, 50k, 75k, ...,
     wherever a run was stopped and resumed. ``every_steps`` 0 never validates."""
     return every_steps > 0 and step // every_steps > last_validated_step // every_steps
+
+
+def first_validation_step(every_steps: int, start_fraction: float, total_steps: int) -> int:
+    """The step from which a run of ``total_steps`` validates: the start of the first
+    ``every_steps`` window at or after ``start_fraction`` of the run, never step 0 (the first
+    window's first validation lands at ``every_steps``). ``every_steps`` must be positive."""
+    windows = math.ceil(start_fraction * total_steps / every_steps)
+    return max(1, windows) * every_steps
 
 
 def read_best_row(run_dir: Path) -> ValidationRow | None:
