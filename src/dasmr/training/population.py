@@ -18,9 +18,9 @@ and trains on alone to the end, on all the cores, while the others stay stopped 
 (resumable with ``dasmr train --resume``). Why: a run of ``fast`` is lost or won in its first
 half (docs/training.md, session 52: seed 15 validated 8 / 34 % at 250k and kept 62 / 59 %), the
 250k validation ranked session 52-53's five runs as the test goals did, and the loser's second
-half is a quarter of the population's CPU time. On two cores the wall-clock gain is small (the pick's
-second half 15.7 min alone against 16.5 beside the other member, row 205); with more cores the
-pick gets them all.
+half is a quarter of the population's CPU time. On two cores the wall-clock gain is small (the
+pick's second half 15.7 min alone against 16.5 beside the other member, row 205); with more
+cores the pick gets them all.
 """
 
 from __future__ import annotations
