@@ -233,7 +233,7 @@ def _train_side_by_side(members: Sequence[Member], progress: bool, stop_at_step:
 
 def _checkpoint_step(run_dir: Path) -> int:
     """The step of a run's newest checkpoint; -1 before its first (or before the run exists)."""
-    checkpoint = latest_checkpoint(run_dir) if run_dir.is_dir() else None
+    checkpoint = latest_checkpoint(run_dir)  # None for a run directory not yet made, too
     return checkpoint.step if checkpoint is not None else -1
 
 
