@@ -155,6 +155,8 @@ def test_overrides_are_typed():
         ("training_goals.near_obstacle_share=1.5", re.escape("near_obstacle_share must lie in [0, 1]")),
         ("training_goals.near_obstacle_start_fraction=1", "near_obstacle_start_fraction must lie in"),
         ("training_goals.near_obstacle_radius_m=0.4", "must exceed the env's goal exclusion radius"),
+        ("algo.resume_draw=-1", "resume_draw must be an integer >= 0"),
+        ("algo.resume_draw=true", "resume_draw must be an integer"),
     ],
 )
 def test_bad_overrides_name_the_field(override, message):
@@ -286,3 +288,11 @@ def test_relabelled_success_terminal_needs_terminating_episodes():
         )
     config = apply_overrides(preset("paper"), ["her.relabelled_success_terminates=true"])
     assert config.her.relabelled_success_terminates
+
+
+def test_a_resume_draw_reseeds_the_resume_and_draw_0_keeps_the_old_seed():
+    algo = preset("fast").algo
+    draws = [replace(algo, resume_draw=d).resume_seed(250_000) for d in range(4)]
+    assert draws[0] == algo.seed + 250_000  # runs from before draws existed resume as they did
+    assert len(set(draws)) == 4 and all(0 <= seed < 2**32 for seed in draws)  # numpy's seed range
+    assert replace(algo, resume_draw=1).resume_seed(275_008) != draws[1]  # each resume its own

@@ -3,6 +3,7 @@
 import csv
 import json
 import shutil
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -91,6 +92,16 @@ def test_a_fork_holds_the_run_as_it_stood_at_the_checkpoint(tmp_path):
     assert not list(tmp_path.glob(".*"))  # no partial folder left
 
 
+def test_a_forks_settings_are_in_its_config_from_the_start_and_bad_ones_leave_no_fork(tmp_path):
+    source = fake_run(tmp_path)
+    fork_run(source, tmp_path / "drawn", 400, ["algo.resume_draw=2"])
+    assert load_run_config(tmp_path / "drawn") == replace(smoke(), algo=replace(smoke().algo, resume_draw=2))
+    assert load_run_config(source) == smoke()
+    with pytest.raises(ValueError, match="a resumed run can change only"):
+        fork_run(source, tmp_path / "refused", 400, ["algo.seed=3"])
+    assert not (tmp_path / "refused").exists() and not list(tmp_path.glob(".*"))
+
+
 def test_a_best_model_validated_before_the_fork_comes_with_it(tmp_path):
     source = fake_run(tmp_path, best_step=300)
     assert fork_run(source, tmp_path / "fork").has_best_model  # the newest checkpoint: 400
@@ -162,3 +173,21 @@ def test_forks_of_one_checkpoint_resume_alike_and_continue_the_run(smoke_run, tm
     a, b = (load_run_model(f) for f in forks)
     for obs in observations(10, seed=5):
         assert np.array_equal(a.predict(obs, deterministic=True)[0], b.predict(obs, deterministic=True)[0])
+
+
+def test_a_fork_given_another_draw_continues_with_other_random_streams(smoke_run, tmp_path):
+    step = list_checkpoints(smoke_run)[0].step
+    forks = [tmp_path / "draw0", tmp_path / "draw1"]
+    for fork, draw in zip(forks, (0, 1), strict=True):
+        fork_run(smoke_run, fork, step)
+        assert train(None, fork, resume=True, progress=False, overrides=[f"algo.resume_draw={draw}"]).finished
+        _check_continuity(fork, 600)
+    assert progress_rows(forks[0], step) == progress_rows(forks[1], step) == progress_rows(smoke_run, step)
+    assert load_run_config(forks[1]).algo.resume_draw == 1
+    # Same settings, same past: where forks of one draw act alike (the test above), these differ.
+    a, b = (load_run_model(f) for f in forks)
+    actions = [
+        (a.predict(o, deterministic=True)[0], b.predict(o, deterministic=True)[0])
+        for o in observations(10, seed=5)
+    ]
+    assert not all(np.array_equal(x, y) for x, y in actions)

@@ -216,6 +216,20 @@ class AlgoConfig:
     first update phase at or after this step uses it."""
     seed: int = 9527
     """Seed of the algorithm and of the env's goal sequence (the paper's training seed)."""
+    resume_draw: int = 0
+    """Which draw of its random streams a resumed run continues with (>= 0): a resume reseeds
+    the exploration noise, the greedy episodes, the env and the training goals from ``seed`` and
+    the checkpoint's step (:meth:`resume_seed`), and a draw above 0 mixes itself in, so forks of
+    one checkpoint given different draws train their remaining steps as independent draws (a
+    run on one core otherwise replays step for step; ``dasmr reproduce --draws``)."""
+
+    def resume_seed(self, step: int) -> int:
+        """The seed of the run's random streams when it resumes at environment step ``step``:
+        ``seed + step`` for draw 0 (as before draws existed, so old runs resume as they did),
+        else a 32-bit seed drawn from both and the draw."""
+        if self.resume_draw == 0:
+            return self.seed + step
+        return int(np.random.SeedSequence([self.seed + step, self.resume_draw]).generate_state(1)[0])
 
 
 @dataclass(frozen=True)
@@ -354,6 +368,8 @@ def validate(config: RunConfig) -> None:
         if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
             raise ValueError(f"{name} must be a positive integer, got {value!r}")
     _validate_validation(config)
+    if isinstance(a.resume_draw, bool) or not isinstance(a.resume_draw, int) or a.resume_draw < 0:
+        raise ValueError(f"algo.resume_draw must be an integer >= 0, got {a.resume_draw!r}")
     if a.algorithm not in ("crossq", "sac"):
         raise ValueError(f"algo.algorithm must be 'crossq' or 'sac', got {a.algorithm!r}")
     if not (math.isfinite(a.learning_rate) and a.learning_rate > 0):

@@ -3,7 +3,8 @@
 Two forks of one checkpoint, resumed with different :data:`~dasmr.training.rundir.RESUME_SETTINGS`,
 share their whole past (buffer, networks, counters) and the random streams of their resume (which
 are seeded from the seed and the step), so the settings are the only difference between them: an
-ablation of a run's second half at the cost of that half alone.
+ablation of a run's second half at the cost of that half alone. Forks given different
+``algo.resume_draw`` instead differ in those streams alone: two draws of one second half.
 """
 
 from __future__ import annotations
@@ -11,13 +12,14 @@ from __future__ import annotations
 import json
 import os
 import shutil
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 from dasmr.training.callbacks import kept_policy_path
 from dasmr.training.checkpoint import CHECKPOINTS, Checkpoint, list_checkpoints
 from dasmr.training.monitor import CSV_FIELDS, CSV_NAME, drop_rows_after
-from dasmr.training.rundir import CONFIG, VERSIONS, load_run_config
+from dasmr.training.rundir import CONFIG, VERSIONS, load_run_config, resume_config
 from dasmr.training.validation_log import (
     BEST_META,
     BEST_MODEL,
@@ -58,9 +60,11 @@ def choose_checkpoint(source: Path, step: int | None) -> Checkpoint:
     )
 
 
-def fork_run(source: Path, dest: Path, step: int | None = None) -> ForkResult:
+def fork_run(source: Path, dest: Path, step: int | None = None, overrides: Sequence[str] = ()) -> ForkResult:
     """Make ``dest`` a new run directory holding ``source`` as it stood at its checkpoint at
     ``step`` (the newest when None); continue it with ``dasmr train --resume DEST [--set ...]``.
+    ``overrides`` (:data:`~dasmr.training.rundir.RESUME_SETTINGS` only) are written into the
+    fork's config.json before it is moved into place, so a fork never exists without them.
 
     The fork gets the source's config and versions, that one checkpoint, the progress and
     validation rows up to its step, the validated actors kept up to it and the best model if it was
@@ -78,6 +82,8 @@ def fork_run(source: Path, dest: Path, step: int | None = None) -> ForkResult:
     (work / CHECKPOINTS).mkdir(parents=True)
     try:
         has_best = _copy_state(source, work, checkpoint)
+        if overrides:
+            resume_config(work, load_run_config(work), checkpoint.step, None, list(overrides))
         os.replace(work, dest)
     except BaseException:
         shutil.rmtree(work, ignore_errors=True)

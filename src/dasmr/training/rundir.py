@@ -71,6 +71,7 @@ RESUME_SETTINGS = (
     "algo.gamma_late_start_fraction",
     "algo.critic_target_pessimism_late",
     "algo.critic_target_pessimism_late_start_fraction",
+    "algo.resume_draw",
     "her.n_sampled_goal_late",
     "her.n_sampled_goal_late_start_fraction",
     "validation.keep_policies",
@@ -81,8 +82,9 @@ RESUME_SETTINGS = (
 """The config fields a resumed run may change (``dasmr train --resume RUN --set ...``): the learning-
 rate schedule, the share of greedy episodes and where they begin, where coloured exploration noise
 ends, the late entropy target, discount factor, critic-target pessimism and number of relabelled
-goals and where they begin, whether validated actors are kept, and the share of training goals
-beside the obstacle, its radius and where it begins, which act on the steps still to come only.
+goals and where they begin, whether validated actors are kept, the share of training goals
+beside the obstacle, its radius and where it begins, and the draw of the random streams the resume
+continues with, which act on the steps still to come only.
 Anything else would make the checkpoint's buffer, networks or counters those of another run."""
 
 

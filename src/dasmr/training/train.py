@@ -218,7 +218,7 @@ def train(
             model.load_replay_buffer(checkpoint.buffer_path, truncate_last_traj=True)
         log.restore(checkpoint.meta["log"], checkpoint.step)
         # A new goal sequence: replaying the first episodes' goals would bias the buffer.
-        model.set_random_seed(config.algo.seed + checkpoint.step)
+        model.set_random_seed(config.algo.resume_seed(checkpoint.step))
     # From the config, not the checkpoint: a resumed run may have changed them.
     set_step_settings(model, config)
 

@@ -75,7 +75,8 @@ class NearObstacleGoals(gym.Wrapper):
 def near_obstacle_goals(env: gym.Env, config: RunConfig, step: int) -> NearObstacleGoals:
     """``env`` wrapped with the run's ``training_goals`` settings, at environment step ``step``
     of the run (0 for a new run, the checkpoint's for a resumed one), its generator seeded from
-    the algorithm's seed and that step, as a resume reseeds the run's other streams."""
+    the algorithm's seed, or for a resumed run from :meth:`~dasmr.training.config.AlgoConfig.resume_seed`
+    at that step, as a resume reseeds the run's other streams."""
     g = config.training_goals
     wrapper = NearObstacleGoals(
         env,
@@ -83,7 +84,7 @@ def near_obstacle_goals(env: gym.Env, config: RunConfig, step: int) -> NearObsta
         share=g.near_obstacle_share,
         radius_m=g.near_obstacle_radius_m,
         start_step=round(g.near_obstacle_start_fraction * config.algo.total_timesteps),
-        rng=np.random.default_rng([config.algo.seed + step, GOAL_STREAM]),
+        rng=np.random.default_rng([config.algo.resume_seed(step) if step else config.algo.seed, GOAL_STREAM]),
     )
     wrapper.num_timesteps = step
     return wrapper
