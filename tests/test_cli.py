@@ -10,6 +10,7 @@ from PIL import Image
 from dasmr.cli import main
 from dasmr.evaluation.episode import EpisodeRecord
 from dasmr.training.checkpoint import latest_checkpoint
+from dasmr.training.rundir import load_run_config
 from dasmr.training.validation_log import ValidationRow, read_validation_rows
 
 
@@ -278,3 +279,34 @@ def test_reproduce_selecting_at_a_step_trains_only_the_chosen_member_on(tmp_path
     assert latest_checkpoint(out / other).step == stop
     assert main([*args[:-1], "100"]) == 2  # before the first validation (step 300)
     assert "must lie from the run's first validation (step 300)" in capsys.readouterr().err
+    assert main([*args[:-2], "--draws", "2"]) == 2  # draws without a selection step
+    assert "give both" in capsys.readouterr().err
+
+
+def test_reproduce_with_draws_reports_the_draw_of_the_second_half_that_validated_best(tmp_path, capsys):
+    out = tmp_path / "report"
+    args = ["reproduce", "--preset", "smoke", "--episodes", "2", "--out", str(out), "--no-progress"]
+    args += ["--set", "algo.total_timesteps=900", "--seeds", "1", "2", "--select-at", "300", "--draws", "2"]
+    assert main(args) == 0
+    record = json.loads((out / "population.json").read_text())
+    pick, draws = record["kept"], record["draws"]
+    assert [(r["run_dir"], r["resume_draw"]) for r in draws["runs"]] == [(pick, 0), (f"{pick}-d1", 1)]
+    (other,) = {"run-s1", "run-s2"} - {pick}
+    assert not (out / other / "model.zip").exists()  # the other member stopped at the selection
+    fork = out / f"{pick}-d1"
+    stop = json.loads((fork / "fork.json").read_text())["step"]
+    assert 300 <= stop < 900 and load_run_config(fork).algo.resume_draw == 1
+    # Both draws trained on from the pick's selection checkpoint, each its own way.
+    rows = [read_validation_rows(out / r["run_dir"] / "validation.csv") for r in draws["runs"]]
+    assert rows[0][0] == rows[1][0] and rows[0][0].steps == stop  # the validation they share
+    assert all(
+        (out / r["run_dir"] / "model.zip").is_file() and rs[-1].steps >= 900
+        for r, rs in zip(draws["runs"], rows, strict=True)
+    )
+    kept = draws["kept"]
+    at_end = {r["run_dir"]: ValidationRow(**r["best_validation"]) for r in draws["runs"]}
+    assert all(not row.beats(at_end[kept]) for row in at_end.values())
+    assert f"kept {out / kept}" in capsys.readouterr().out
+    assert f"| {kept}-best | unseen |" in (out / "table.md").read_text()
+    assert main(args) == 0  # finished draws are kept: nothing trains again
+    assert json.loads((out / "population.json").read_text()) == record

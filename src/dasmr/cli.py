@@ -188,6 +188,8 @@ def _reproduce(args: argparse.Namespace) -> int:
         raise ValueError("--seeds gives every run its seed: leave out --set algo.seed=N")
     if args.select_at is not None and not args.seeds:
         raise ValueError("--select-at chooses among seeds: give two or more with --seeds")
+    if args.draws != 1 and args.select_at is None:
+        raise ValueError("--draws retrains the second half of the run chosen by --select-at: give both")
     config = apply_overrides(preset(args.preset), args.set)
     try:
         report = reproduce(
@@ -197,6 +199,7 @@ def _reproduce(args: argparse.Namespace) -> int:
             progress=not args.no_progress,
             seeds=args.seeds or (),
             select_at_step=args.select_at,
+            draws=args.draws,
         )
     except MemberFailedError as err:  # only a population raises it, so only here is it caught
         print(f"dasmr reproduce: error: {err}", file=sys.stderr)
@@ -362,6 +365,15 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="STEP",
         help="with --seeds: train the runs side by side to STEP only, then the one that validated "
         "best by then on alone to the end, on all the cores, e.g. --select-at 250000 for fast",
+    )
+    q.add_argument(
+        "--draws",
+        type=int,
+        default=1,
+        metavar="N",
+        help="with --select-at: train the chosen run on in N draws side by side (forks at the "
+        "selection with different random streams, one group of cores each) and report the one "
+        "that validated best, e.g. --draws 2 on a 2-core machine (default: 1)",
     )
     q.add_argument("--no-progress", action="store_true")
     q.set_defaults(func=_reproduce)

@@ -17,16 +17,19 @@ from dasmr.training.population import (
     MemberFailedError,
     assign_cores,
     check_exit_codes,
+    draw_members,
     member_dir,
     plan_members,
     recorded_selection,
     select_member,
     train_population,
+    write_draws,
     write_selection,
 )
 from dasmr.training.presets import smoke
-from dasmr.training.rundir import create_run_dir
+from dasmr.training.rundir import create_run_dir, load_run_config
 from dasmr.training.validation_log import BEST_META, ValidationRow
+from tests.training.test_fork import fake_run
 
 TWO_CORES = len(os.sched_getaffinity(0)) >= 2
 
@@ -83,6 +86,56 @@ def test_a_selection_step_must_follow_a_validation_and_come_before_the_end(tmp_p
     for cfg, step, first in ((config, 299, 300), (config, 600, 300), (late, 600, 900)):
         with pytest.raises(ValueError, match=rf"selection step {step} must lie from .* \(step {first}\)"):
             plan_members(cfg, tmp_path, [1, 2], [0, 1], select_at_step=step)
+
+
+@pytest.mark.parametrize(
+    ("draws", "select_at_step", "message"),
+    [
+        (0, 300, "draws must be a positive integer"),
+        (2, None, "give the selection step too"),
+        (3, 300, "3 draws need at least 3 CPU cores"),
+    ],
+)
+def test_bad_draws_are_refused_before_any_training(tmp_path, draws, select_at_step, message):
+    with pytest.raises(ValueError, match=message):
+        plan_members(smoke(), tmp_path, [1, 2], [0, 1], select_at_step, draws)
+    assert not any(tmp_path.iterdir())
+
+
+def test_draws_fork_the_pick_where_it_stopped_for_the_selection(tmp_path):
+    pick = fake_run(tmp_path)  # checkpoints at 200 and 400
+    with pytest.raises(ValueError, match=r"checkpoints at steps \[200, 400\] from there on"):
+        draw_members(pick, 2, 200, [0, 1])  # it trained on past a selection at 200
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["source"]  # no fork made
+    runs = draw_members(pick, 2, 400, [0, 1])
+    fork = tmp_path / "source-d1"
+    assert [(r.run_dir, r.cores, r.config.algo.resume_draw) for r in runs] == [
+        (pick, (0,), 0),
+        (fork, (1,), 1),
+    ]
+    assert json.loads((fork / "fork.json").read_text())["step"] == 400
+    assert load_run_config(fork) == replace(smoke(), algo=replace(smoke().algo, resume_draw=1))
+    assert [r.label for r in runs] == [f"seed {smoke().algo.seed}", f"seed {smoke().algo.seed} draw 1"]
+    (fork / "marker").write_text("kept")
+    assert draw_members(pick, 2, 400, [0, 1]) == runs and (fork / "marker").is_file()  # resumed, not remade
+
+
+def test_the_draws_are_recorded_beside_the_selection(tmp_path):
+    config = smoke()
+    members = [Member(config, best(tmp_path / f"run-s{s}", sr), (s,)) for s, sr in ((0, 70.0), (1, 85.0))]
+    selection = write_selection(tmp_path, members, members[1].run_dir, select_at_step=300)
+    draw = Member(
+        replace(config, algo=replace(config.algo, resume_draw=1)), best(tmp_path / "run-s1-d1", 90.0), (1,)
+    )
+    record = write_draws(tmp_path, [replace(members[1], cores=(0,)), draw], draw.run_dir)
+    assert json.loads((tmp_path / POPULATION_JSON).read_text()) == record
+    assert {k: v for k, v in record.items() if k != "draws"} == selection
+    assert record["draws"]["kept"] == "run-s1-d1"
+    assert [(r["run_dir"], r["resume_draw"]) for r in record["draws"]["runs"]] == [
+        ("run-s1", 0),
+        ("run-s1-d1", 1),
+    ]
+    assert recorded_selection(tmp_path, members, 300) == members[1].run_dir  # the pick's record stays
 
 
 def test_a_recorded_selection_is_found_only_for_its_step_and_members(tmp_path):

@@ -6,7 +6,8 @@ a trajectory figure of the best model's first unseen episodes (``trajectories.pn
 interrupted reproduction continues with the same command: the run resumes from its newest
 checkpoint. With several seeds (``--seeds``) one run per seed trains side by side and the
 report is the one that validated best (with ``--select-at``: validated best at that step, the
-only one trained on from there).
+only one trained on from there; with ``--draws`` too: the draw of its second half that validated
+best).
 """
 
 from __future__ import annotations
@@ -44,6 +45,7 @@ def reproduce(
     progress: bool = True,
     seeds: Sequence[int] = (),
     select_at_step: int | None = None,
+    draws: int = 1,
 ) -> Report:
     """Train (or resume) into ``folder/run``, then evaluate and draw into ``folder``.
 
@@ -52,17 +54,24 @@ def reproduce(
     whose best actor validated best; ``population.json`` records every member's validation.
     ``select_at_step`` (with ``seeds``): compare the members there, and train only the one that
     validated best on to the end (:func:`~dasmr.training.population.train_population`).
+    ``draws`` (with ``select_at_step``): train that one's second half in that many draws side
+    by side and report the draw that validated best.
     """
     folder = Path(folder)
     if select_at_step is not None and not seeds:
         raise ValueError("a selection step chooses among seeds: give two or more seeds with it")
+    if draws != 1 and select_at_step is None:
+        raise ValueError("draws retrain the second half of the seed chosen at a selection step: give both")
     if seeds:
-        population = train_population(config, folder, seeds, progress=progress, select_at_step=select_at_step)
+        population = train_population(
+            config, folder, seeds, progress=progress, select_at_step=select_at_step, draws=draws
+        )
         if not population.finished:
             return Report(folder, "", finished=False)
         run_dirs = [m.run_dir for m in population.members]
+        run_dirs += [d.run_dir for d in population.draws if d.run_dir not in run_dirs]
         if population.kept is not None:
-            run_dir = population.kept  # chosen, and recorded, at the selection step
+            run_dir = population.kept  # chosen at the selection step (or among its draws), and recorded
         else:
             run_dir = select_member(run_dirs)
             write_selection(folder, population.members, run_dir)

@@ -41,7 +41,9 @@ class Checkpoint:
         return self.path / BUFFER
 
 
-def _atomic_write_text(path: Path, text: str) -> None:
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a synced temporary file beside it, so a reader (or a
+    crash) sees the old file or the new one, never half of one."""
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(text)
     with open(tmp, "rb") as handle:
@@ -74,7 +76,7 @@ def save_checkpoint(
         tmp_extra.write_bytes(data)
         os.replace(tmp_extra, folder / name)
     full_meta = {**meta, "step": step}
-    _atomic_write_text(folder / META, json.dumps(full_meta, indent=2))
+    atomic_write_text(folder / META, json.dumps(full_meta, indent=2))
     for old in list_checkpoints(run_dir)[:-keep]:
         shutil.rmtree(old.path, ignore_errors=True)
     return Checkpoint(folder, step, full_meta)

@@ -21,6 +21,13 @@ half (docs/training.md, session 52: seed 15 validated 8 / 34 % at 250k and kept 
 half is a quarter of the population's CPU time. On two cores the wall-clock gain is small (the
 pick's second half 15.7 min alone against 16.5 beside the other member, row 205); with more
 cores the pick gets them all.
+
+With draws (``draws``, ``dasmr reproduce --draws``) the pick's second half is trained in that
+many draws side by side instead, one group of cores each: the pick itself (draw 0) and forks of
+its checkpoint at the selection, ``run-s<seed>-d<i>``, that differ in the random streams of
+their resume alone (``algo.resume_draw``); the draw that validated best is reported. Why: two
+draws of one second half lay up to 11 / 7 points apart on one seed (docs/training.md, session
+44), and on two cores a second draw costs what the loser's second half did.
 """
 
 from __future__ import annotations
@@ -39,7 +46,7 @@ from typing import Any
 
 from tqdm import tqdm
 
-from dasmr.training.checkpoint import latest_checkpoint
+from dasmr.training.checkpoint import atomic_write_text, latest_checkpoint, list_checkpoints
 from dasmr.training.config import RunConfig
 from dasmr.training.monitor import CSV_NAME, last_row
 from dasmr.training.rundir import CONFIG, load_run_config
@@ -75,6 +82,13 @@ class Member:
         """The member's algorithm seed."""
         return self.config.algo.seed
 
+    @property
+    def label(self) -> str:
+        """The member's name in messages: seed S, with draw D for a draw of a second half
+        other than the run's own."""
+        draw = self.config.algo.resume_draw
+        return f"seed {self.seed}" + (f" draw {draw}" if draw else "")
+
 
 @dataclass(frozen=True)
 class PopulationResult:
@@ -85,7 +99,10 @@ class PopulationResult:
     """True when every member reached its total_timesteps (with a selection step: the kept one);
     False when stopped by a signal."""
     kept: Path | None = None
-    """With a selection step: the run directory of the member chosen there."""
+    """With a selection step: the run directory of the member chosen there, or with draws of the
+    draw of its second half that validated best."""
+    draws: tuple[Member, ...] = ()
+    """With draws: the draws of the chosen member's second half, its own run first."""
 
 
 def member_dir(folder: Path, seed: int) -> Path:
@@ -93,14 +110,15 @@ def member_dir(folder: Path, seed: int) -> Path:
     return Path(folder) / f"run-s{seed}"
 
 
-def assign_cores(count: int, cores: Sequence[int]) -> list[tuple[int, ...]]:
-    """``cores`` split into ``count`` groups of consecutive cores, as even as can be."""
+def assign_cores(count: int, cores: Sequence[int], what: str = "seeds") -> list[tuple[int, ...]]:
+    """``cores`` split into ``count`` groups of consecutive cores, as even as can be; ``what``
+    the groups are for names them in the error when there are too few cores."""
     if count < 1:
         raise ValueError(f"a population needs at least one member, got {count}")
     if len(cores) < count:
         raise ValueError(
-            f"{count} seeds need at least {count} CPU cores, and this process may use "
-            f"{len(cores)}: give at most {len(cores)} seeds"
+            f"{count} {what} need at least {count} CPU cores, and this process may use "
+            f"{len(cores)}: give at most {len(cores)} {what}"
         )
     base, extra = divmod(len(cores), count)
     groups, start = [], 0
@@ -117,10 +135,20 @@ def plan_members(
     seeds: Sequence[int],
     cores: Sequence[int],
     select_at_step: int | None = None,
+    draws: int = 1,
 ) -> list[Member]:
     """The members of a population of ``config`` over ``seeds``, checked against what ``folder``
-    already holds (a member's existing run must have that member's config: it is resumed), and
-    ``select_at_step`` against the config's validations."""
+    already holds (a member's existing run must have that member's config: it is resumed),
+    ``select_at_step`` against the config's validations and ``draws`` against it and ``cores``."""
+    if isinstance(draws, bool) or not isinstance(draws, int) or draws < 1:
+        raise ValueError(f"draws must be a positive integer (1: the chosen run's own), got {draws!r}")
+    if draws > 1:
+        if select_at_step is None:
+            raise ValueError(
+                "draws retrain the second half of the member chosen at a selection step: "
+                "give the selection step too (--select-at)"
+            )
+        assign_cores(draws, cores, "draws")  # refused here, before the members' first halves
     if len(seeds) < 2:
         raise ValueError(f"a population needs two or more seeds, got {list(seeds)}")
     if len(set(seeds)) != len(seeds):
@@ -162,6 +190,7 @@ def train_population(
     progress: bool = True,
     cores: Sequence[int] | None = None,
     select_at_step: int | None = None,
+    draws: int = 1,
 ) -> PopulationResult:
     """Train ``config`` once per seed, side by side, into ``folder/run-s<seed>`` (each resumed
     from its newest checkpoint when it exists). ``cores``: the CPU cores to share out (default:
@@ -171,10 +200,14 @@ def train_population(
     ``select_at_step``: the members train side by side to that step only; the one that validated
     best by then is recorded in ``population.json`` and trains on to the end in this process
     (with its cores and threads, not one member's), the others stay stopped there. A population
-    resumed after its selection goes on with the recorded member."""
+    resumed after its selection goes on with the recorded member.
+
+    ``draws`` (with ``select_at_step``, two or more): the chosen member's second half trains in
+    that many draws side by side (:func:`draw_members`), and the one that validated best is
+    recorded in ``population.json`` and kept."""
     folder = Path(folder)
     available = sorted(os.sched_getaffinity(0)) if cores is None else list(cores)
-    members = plan_members(config, folder, seeds, available, select_at_step)
+    members = plan_members(config, folder, seeds, available, select_at_step, draws)
     if select_at_step is None:
         return PopulationResult(tuple(members), finished=_train_side_by_side(members, progress, None))
     kept = recorded_selection(folder, members, select_at_step)
@@ -186,10 +219,49 @@ def train_population(
             return PopulationResult(tuple(members), finished=False)  # stopped by a signal
         kept = select_member([m.run_dir for m in members])
         write_selection(folder, members, kept, select_at_step)
+    if draws > 1:
+        runs = draw_members(kept, draws, select_at_step, available)
+        if not _train_side_by_side(runs, progress, None):
+            return PopulationResult(tuple(members), finished=False, kept=kept, draws=tuple(runs))
+        best = select_member([r.run_dir for r in runs])
+        write_draws(folder, runs, best)
+        return PopulationResult(tuple(members), finished=True, kept=best, draws=tuple(runs))
     from dasmr.training.train import train  # here: a member's process must set XLA flags first
 
     result = train(None, kept, resume=True, progress=progress)
     return PopulationResult(tuple(members), finished=result.finished, kept=kept)
+
+
+def draw_members(kept: Path, draws: int, select_at_step: int, cores: Sequence[int]) -> list[Member]:
+    """The ``draws`` draws of the second half of ``kept``, the run chosen at ``select_at_step``,
+    one group of ``cores`` each: ``kept`` itself (draw 0) and forks of its checkpoint there,
+    ``<kept>-d<i>`` with ``algo.resume_draw`` i, made here where missing (a fork already made is
+    resumed). A fork needs the pick still standing at its selection checkpoint (as it does until
+    its draws train): one that has trained on past it is refused."""
+    from dasmr.training.fork import fork_run  # here: it imports JAX, which a member's process must not yet
+
+    config = load_run_config(kept)
+    groups = assign_cores(draws, cores, "draws")
+    runs = [Member(config, kept, groups[0])]
+    for i in range(1, draws):
+        dest = kept.with_name(f"{kept.name}-d{i}")
+        if not (dest / CONFIG).is_file():
+            fork_run(kept, dest, _selection_checkpoint(kept, select_at_step), [f"algo.resume_draw={i}"])
+        runs.append(Member(load_run_config(dest), dest, groups[i]))
+    return runs
+
+
+def _selection_checkpoint(kept: Path, select_at_step: int) -> int:
+    """The step of the checkpoint where ``kept`` stopped for the selection: its only one at or
+    after ``select_at_step``."""
+    after = [c.step for c in list_checkpoints(kept) if c.step >= select_at_step]
+    if len(after) != 1:
+        raise ValueError(
+            f"draws fork {kept} where it stopped for the selection at step {select_at_step}, but it "
+            f"holds checkpoints at steps {after or 'none'} from there on: it has trained on past its "
+            "selection (or never reached it). Run without --draws to report it, or give another --out"
+        )
+    return after[0]
 
 
 def _train_side_by_side(members: Sequence[Member], progress: bool, stop_at_step: int | None) -> bool:
@@ -197,9 +269,7 @@ def _train_side_by_side(members: Sequence[Member], progress: bool, stop_at_step:
     finished (:func:`check_exit_codes`)."""
     context = multiprocessing.get_context("spawn")
     processes = [
-        context.Process(
-            target=_train_member, args=(m.config, m.run_dir, m.cores, stop_at_step), name=f"seed {m.seed}"
-        )
+        context.Process(target=_train_member, args=(m.config, m.run_dir, m.cores, stop_at_step), name=m.label)
         for m in members
     ]
     previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
@@ -257,7 +327,7 @@ def check_exit_codes(members: Sequence[Member], exit_codes: Sequence[int | None]
     for member, code in zip(members, exit_codes, strict=True):
         if code not in (0, STOPPED):
             raise MemberFailedError(
-                f"seed {member.seed}'s training failed (exit code {code}; its output is above); "
+                f"{member.label}'s training failed (exit code {code}; its output is above); "
                 f"{member.run_dir} is kept: run the same command again to resume it"
             )
     return all(code == 0 for code in exit_codes)
@@ -281,7 +351,7 @@ def _train_member(config: RunConfig, run_dir: Path, cores: tuple[int, ...], stop
 def _bar(member: Member, position: int, progress: bool) -> tqdm:
     return tqdm(
         total=member.config.algo.total_timesteps,
-        desc=f"seed {member.seed} (cores {','.join(map(str, member.cores))})",
+        desc=f"{member.label} (cores {','.join(map(str, member.cores))})",
         unit="step",
         position=position,
         dynamic_ncols=True,
@@ -339,9 +409,28 @@ def write_selection(
             for m in members
         ],
     }
-    tmp = Path(folder) / (POPULATION_JSON + ".tmp")
-    tmp.write_text(json.dumps(record, indent=2))
-    os.replace(tmp, Path(folder) / POPULATION_JSON)
+    atomic_write_text(Path(folder) / POPULATION_JSON, json.dumps(record, indent=2))
+    return record
+
+
+def write_draws(folder: Path, runs: Sequence[Member], kept: Path) -> dict[str, Any]:
+    """Add the draws of the chosen member's second half, each one's best validation and the draw
+    kept, to ``folder/population.json`` (under ``draws``; the selection's record stays)."""
+    path = Path(folder) / POPULATION_JSON
+    record = json.loads(path.read_text())
+    record["draws"] = {
+        "kept": Path(kept).name,
+        "runs": [
+            {
+                "resume_draw": r.config.algo.resume_draw,
+                "run_dir": r.run_dir.name,
+                "cores": list(r.cores),
+                "best_validation": _as_dict(read_best_row(r.run_dir)),
+            }
+            for r in runs
+        ],
+    }
+    atomic_write_text(path, json.dumps(record, indent=2))
     return record
 
 
