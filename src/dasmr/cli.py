@@ -356,8 +356,9 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         nargs="+",
         metavar="SEED",
-        help="train one run per seed side by side (one group of CPU cores each) and report the "
-        "one that validated best, e.g. --seeds 9527 5 on a 2-core machine",
+        help="train one run per seed side by side (one group of CPU cores each; with more seeds "
+        "than cores they share the cores, single-threaded) and report the one that validated "
+        "best, e.g. --seeds 9527 5 on a 2-core machine",
     )
     q.add_argument(
         "--select-at",

@@ -1,6 +1,7 @@
-"""Populations: cores shared out, members planned and checked, the best validated run chosen, and
-a real two-seed population stopped by Ctrl-C and resumed."""
+"""Populations: cores shared out, members planned and checked, the best validated run chosen, a
+real two-seed population stopped by Ctrl-C and resumed, and three seeds sharing two cores."""
 
+import csv
 import json
 import os
 import signal
@@ -47,6 +48,19 @@ def test_cores_are_split_into_even_consecutive_groups():
     assert assign_cores(3, [4, 5, 6, 7, 8, 9, 10]) == [(4, 5, 6), (7, 8), (9, 10)]
     with pytest.raises(ValueError, match="give at most 1 seeds"):
         assign_cores(2, [0])
+    # Shared: more groups than cores, each all of them; as many as cores still split.
+    assert assign_cores(3, [0, 1], share=True) == [(0, 1), (0, 1), (0, 1)]
+    assert assign_cores(2, [0, 1], share=True) == [(0,), (1,)]
+
+
+def test_more_seeds_than_cores_share_them_single_threaded(tmp_path):
+    three = plan_members(smoke(), tmp_path, [1, 2, 3], [0, 1])
+    assert [(m.cores, m.shared, m.single_threaded) for m in three] == [((0, 1), True, True)] * 3
+    two = plan_members(smoke(), tmp_path, [1, 2], [0, 1])
+    assert [(m.cores, m.shared, m.single_threaded) for m in two] == [((0,), False, True), ((1,), False, True)]
+    # A member with cores of its own lets XLA use them all.
+    four_cores = plan_members(smoke(), tmp_path, [1, 2], [0, 1, 2, 3])
+    assert [m.single_threaded for m in four_cores] == [False, False]
 
 
 def test_members_get_their_seed_directory_and_cores(tmp_path):
@@ -59,9 +73,7 @@ def test_members_get_their_seed_directory_and_cores(tmp_path):
     assert members[0].config == replace(config, algo=replace(config.algo, seed=7))
 
 
-@pytest.mark.parametrize(
-    ("seeds", "message"), [([5], "two or more seeds"), ([5, 5], "must differ"), ([1, 2, 3], "at most 2")]
-)
+@pytest.mark.parametrize(("seeds", "message"), [([5], "two or more seeds"), ([5, 5], "must differ")])
 def test_bad_seed_lists_are_refused(tmp_path, seeds, message):
     with pytest.raises(ValueError, match=message):
         plan_members(smoke(), tmp_path, seeds, [0, 1])
@@ -226,3 +238,27 @@ def test_a_population_stops_on_ctrl_c_and_resumes(tmp_path):
     # Each member went on from its own checkpoint: the rows logged before it are kept as they
     # were (a run started again would have written new ones, with new wall times).
     assert [(d / "progress.csv").read_text().splitlines()[1] for d in dirs] == first_rows
+
+
+def _logged(run_dir, up_to_step: int) -> list[dict[str, str]]:
+    """A run's progress rows to ``up_to_step``, without the wall-clock column."""
+    with open(run_dir / "progress.csv") as handle:
+        rows = [r for r in csv.DictReader(handle) if int(r["steps"]) <= up_to_step]
+    return [{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows]
+
+
+@pytest.mark.skipif(not TWO_CORES, reason="a population of seeds on their own cores needs two CPU cores")
+def test_three_seeds_on_two_cores_train_as_they_would_on_a_core_each(tmp_path):
+    config = smoke()
+    three = train_population(
+        config, tmp_path / "three", [1, 2, 3], progress=False, cores=[0, 1], select_at_step=300
+    )
+    assert three.finished and three.kept is not None and (three.kept / "model.zip").is_file()
+    record = json.loads((tmp_path / "three" / POPULATION_JSON).read_text())
+    assert [(m["cores"], m["shared_cores"]) for m in record["members"]] == [([0, 1], True)] * 3
+    # Single-threaded on shared cores computes what one core each does: seeds 1 and 2 reach the
+    # selection with the same logged steps, rewards and successes in a population of two.
+    train_population(config, tmp_path / "two", [1, 2], progress=False, cores=[0, 1], select_at_step=300)
+    for seed in (1, 2):
+        shared, own = (_logged(member_dir(tmp_path / f, seed), 300) for f in ("three", "two"))
+        assert shared and shared == own

@@ -50,8 +50,9 @@ def reproduce(
     """Train (or resume) into ``folder/run``, then evaluate and draw into ``folder``.
 
     ``seeds`` (two or more): train one run per seed side by side instead, one group of CPU cores
-    each, into ``folder/run-s<seed>`` (:mod:`dasmr.training.population`), and report the run
-    whose best actor validated best; ``population.json`` records every member's validation.
+    each (shared, single-threaded, with more seeds than cores), into ``folder/run-s<seed>``
+    (:mod:`dasmr.training.population`), and report the run whose best actor validated best;
+    ``population.json`` records every member's validation.
     ``select_at_step`` (with ``seeds``): compare the members there, and train only the one that
     validated best on to the end (:func:`~dasmr.training.population.train_population`).
     ``draws`` (with ``select_at_step``): train that one's second half in that many draws side

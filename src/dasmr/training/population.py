@@ -10,7 +10,12 @@ on the held-out validation goals is kept: the validation goals choose (the rule 
 
 Each member trains in its own process (``spawn``: a fresh interpreter, so JAX starts with that
 member's thread settings), pinned to its cores, in its own run directory; an interrupted
-population continues member by member from their checkpoints.
+population continues member by member from their checkpoints. With more seeds than cores the
+members share all the cores, each single-threaded, and the scheduler balances them: three seeds on
+two cores each train at about two thirds of a core's speed. A single-threaded member computes the
+same run whether it has a core to itself or shares one (docs/training.md, session 53: one core each
+and single-threaded XLA replayed a run step for step), so adding a seed changes no other member's
+run, only the wall-clock.
 
 With a selection step (``select_at_step``, ``dasmr reproduce --select-at``) the members train
 side by side only to that step, where each validates; the one that validated best is recorded
@@ -76,6 +81,14 @@ class Member:
     config: RunConfig
     run_dir: Path
     cores: tuple[int, ...]
+    shared: bool = False
+    """True when the member shares ``cores`` with the other members (more seeds than cores): it
+    then trains single-threaded, as a member with one core does."""
+
+    @property
+    def single_threaded(self) -> bool:
+        """Whether the member's XLA runs on one thread: one core of its own, or shared cores."""
+        return self.shared or len(self.cores) == 1
 
     @property
     def seed(self) -> int:
@@ -110,11 +123,16 @@ def member_dir(folder: Path, seed: int) -> Path:
     return Path(folder) / f"run-s{seed}"
 
 
-def assign_cores(count: int, cores: Sequence[int], what: str = "seeds") -> list[tuple[int, ...]]:
+def assign_cores(
+    count: int, cores: Sequence[int], what: str = "seeds", share: bool = False
+) -> list[tuple[int, ...]]:
     """``cores`` split into ``count`` groups of consecutive cores, as even as can be; ``what``
-    the groups are for names them in the error when there are too few cores."""
+    the groups are for names them in the error when there are too few cores. With ``share``,
+    more groups than cores are allowed: each is then all of ``cores``, to be shared."""
     if count < 1:
         raise ValueError(f"a population needs at least one member, got {count}")
+    if share and len(cores) < count:
+        return [tuple(cores)] * count
     if len(cores) < count:
         raise ValueError(
             f"{count} {what} need at least {count} CPU cores, and this process may use "
@@ -168,9 +186,10 @@ def plan_members(
                 f"(step {first}) to before its end (step {total}): the members are compared by "
                 f"their validations up to it; {hint}"
             )
+    shared = len(seeds) > len(cores)
     members = [
-        Member(replace(config, algo=replace(config.algo, seed=seed)), member_dir(folder, seed), group)
-        for seed, group in zip(seeds, assign_cores(len(seeds), cores), strict=True)
+        Member(replace(config, algo=replace(config.algo, seed=seed)), member_dir(folder, seed), group, shared)
+        for seed, group in zip(seeds, assign_cores(len(seeds), cores, share=True), strict=True)
     ]
     for m in members:
         if (m.run_dir / CONFIG).is_file() and load_run_config(m.run_dir) != m.config:
@@ -269,7 +288,11 @@ def _train_side_by_side(members: Sequence[Member], progress: bool, stop_at_step:
     finished (:func:`check_exit_codes`)."""
     context = multiprocessing.get_context("spawn")
     processes = [
-        context.Process(target=_train_member, args=(m.config, m.run_dir, m.cores, stop_at_step), name=m.label)
+        context.Process(
+            target=_train_member,
+            args=(m.config, m.run_dir, m.cores, m.single_threaded, stop_at_step),
+            name=m.label,
+        )
         for m in members
     ]
     previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
@@ -333,12 +356,14 @@ def check_exit_codes(members: Sequence[Member], exit_codes: Sequence[int | None]
     return all(code == 0 for code in exit_codes)
 
 
-def _train_member(config: RunConfig, run_dir: Path, cores: tuple[int, ...], stop_at_step: int | None) -> None:
+def _train_member(
+    config: RunConfig, run_dir: Path, cores: tuple[int, ...], single_thread: bool, stop_at_step: int | None
+) -> None:
     """A member's process: pin it, set its XLA threads, then train (or resume) its run, to
     ``stop_at_step`` or its end."""
     os.setpgrp()  # Ctrl-C reaches the parent alone, which passes it on once to each member.
     os.sched_setaffinity(0, cores)
-    if len(cores) == 1:
+    if single_thread:
         os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} {SINGLE_THREAD_XLA}".strip()
     from dasmr.training.train import train  # after the flags: importing it starts JAX
 
@@ -404,6 +429,7 @@ def write_selection(
                 "seed": m.seed,
                 "run_dir": m.run_dir.name,
                 "cores": list(m.cores),
+                "shared_cores": m.shared,
                 "best_validation": _as_dict(read_best_row(m.run_dir)),
             }
             for m in members
