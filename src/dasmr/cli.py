@@ -116,7 +116,9 @@ def _plot(args: argparse.Namespace) -> int:
 
         labels = args.labels.split(",") if args.labels else None
         runs = [Path(p) for p in args.paths]
-        out = plot_curves(runs, Path(args.out or "curves.png"), labels, x_axis=args.x)
+        out = plot_curves(
+            runs, Path(args.out or "curves.png"), labels, x_axis=args.x, group_seeds=not args.each_run
+        )
     else:
         from dasmr.evaluation.evaluate import load_goal_set
 
@@ -322,6 +324,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--labels", help="curves: legend labels, one per configuration, comma-separated (default: run names)"
+    )
+    p.add_argument(
+        "--each-run",
+        action="store_true",
+        help="curves: every run as its own line, not seeds of one configuration as mean and band "
+        "(for a population selected at a step, whose stopped members end the band there)",
     )
     p.add_argument("--out", help="output file (.png, .svg or .pdf)")
     p.set_defaults(func=_plot)

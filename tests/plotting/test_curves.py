@@ -62,3 +62,34 @@ def test_validation_of_the_averaged_actor_is_drawn_apart(tmp_path, monkeypatch):
     }
     curves.plt.close(fig)
     assert marked == {"o": [40.0, 50.0], "x": [60.0]}
+
+
+def _run_with_progress(folder, config, last_step):
+    folder.mkdir()
+    write_json(folder / "config.json", config)
+    rows = [",".join(CSV_FIELDS)]
+    rows += [f"{s},{s // 800},{s / 100},-500,0.5,0,0,800" for s in range(8000, last_step + 1, 8000)]
+    (folder / "progress.csv").write_text("\n".join(rows) + "\n")
+    return folder
+
+
+def test_a_stopped_member_ends_the_band_unless_runs_are_drawn_apart(tmp_path, monkeypatch):
+    import dasmr.plotting.curves as curves
+
+    kept = _run_with_progress(tmp_path / "run-s1", apply_overrides(fast(), ["algo.seed=1"]), 496000)
+    stopped = _run_with_progress(tmp_path / "run-s2", apply_overrides(fast(), ["algo.seed=2"]), 248000)
+    figures = []
+    monkeypatch.setattr(curves, "save_figure", lambda fig, out: figures.append(fig) or out)
+    curves.plot_curves([kept, stopped], tmp_path / "band.png")
+    curves.plot_curves(
+        [kept, stopped], tmp_path / "apart.png", ["run-s1 (kept)", "run-s2"], group_seeds=False
+    )
+    band, apart = (
+        [line for line in fig.axes[0].get_lines() if line.get_marker() == "None"] for fig in figures
+    )
+    legends = [[t.get_text() for t in fig.axes[0].get_legend().get_texts()] for fig in figures]
+    for fig in figures:
+        curves.plt.close(fig)
+    assert len(band) == 1 and max(band[0].get_xdata()) == 248000
+    assert [max(line.get_xdata()) for line in apart] == [496000, 248000]
+    assert legends == [["run-s1 (n=2)"], ["run-s1 (kept)", "run-s2"]]

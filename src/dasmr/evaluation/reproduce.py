@@ -92,7 +92,9 @@ def reproduce(
     if (run_dir / BEST_MODEL).is_file():
         candidates.append(candidate_from_run(run_dir, best=True))
     _, table = evaluate_candidates(candidates, folder / "eval", "both", episodes)
-    plot_curves(run_dirs, folder / "curves.png")
+    # A population's members are drawn apart: a band over them would end where the stopped ones did.
+    labels = [f"{d.name} (kept)" if d == run_dir else d.name for d in run_dirs] if seeds else None
+    plot_curves(run_dirs, folder / "curves.png", labels, group_seeds=not seeds)
     unseen, env_config = load_goal_set(folder / "eval" / candidates[-1].label / "unseen")
     plot_episodes(unseen[:3], env_config, folder / "trajectories.png")
     (folder / "table.md").write_text(table)

@@ -59,10 +59,16 @@ X_COLUMNS: dict[str, tuple[str, float, str]] = {
 
 
 def plot_curves(
-    run_dirs: Sequence[Path], out: Path, labels: Sequence[str] | None = None, x_axis: XAxis = "steps"
+    run_dirs: Sequence[Path],
+    out: Path,
+    labels: Sequence[str] | None = None,
+    x_axis: XAxis = "steps",
+    group_seeds: bool = True,
 ) -> Path:
     """SR [%] and mean episode reward against env steps or training wall-clock (minutes); seeds of
-    one config as mean and band."""
+    one config as mean and band up to the shortest one's end, or, with ``group_seeds`` false, every
+    run as its own line (a population selected at a step, whose stopped members would cut the
+    pick's second half from the band)."""
     if x_axis not in X_COLUMNS:
         raise ValueError(f"x axis must be one of {', '.join(X_COLUMNS)}, got {x_axis!r}")
     column, x_scale, x_label = X_COLUMNS[x_axis]
@@ -70,11 +76,12 @@ def plot_curves(
         raise ValueError("name at least one run directory")
     groups: dict[str, list[Path]] = defaultdict(list)
     for run in run_dirs:
-        groups[_group_key(Path(run))].append(Path(run))
+        groups[_group_key(Path(run)) if group_seeds else str(run)].append(Path(run))
     if labels is not None and len(labels) != len(groups):
+        what = "configuration, in order of first appearance (runs differing only by seed share one)"
         raise ValueError(
-            f"got {len(labels)} labels for {len(groups)} configuration(s): give one label per "
-            "configuration, in order of first appearance (runs differing only by seed share one)"
+            f"got {len(labels)} labels for {len(groups)} curve(s): give one label per "
+            + (what if group_seeds else "run, in order")
         )
     fig, (ax_sr, ax_r) = plt.subplots(1, 2, figsize=(10, 3.6), layout="constrained")
     for i, runs in enumerate(groups.values()):
