@@ -150,6 +150,11 @@ def fast() -> RunConfig:
       main job never took off (6 / 14 % validated at 250k) and kept 38 / 41 % where the preset's
       kept 93 / 96 %: 74.2 / 79.2 % over the five seeds against 81.0 / 82.8 % for their runs of
       the minimum in the first half (rows 195-202): not adopted.
+
+    One run of it keeps 81.4 / 85.0 % on average (five seeds, rows 195-197, 203-204), since a
+    first half sometimes never takes off. Three seeds side by side to 250k, the best validated
+    there trained on alone (``dasmr reproduce --seeds A B C --select-at 250000``, the README's
+    main job), kept 94 / 98, 95 / 96 and 97 / 98 % in 41:41-43:51 on two cores (rows 213-221).
     """
     return RunConfig(
         algo=AlgoConfig(
