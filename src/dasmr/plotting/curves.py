@@ -78,10 +78,11 @@ def plot_curves(
     for run in run_dirs:
         groups[_group_key(Path(run)) if group_seeds else str(run)].append(Path(run))
     if labels is not None and len(labels) != len(groups):
-        what = "configuration, in order of first appearance (runs differing only by seed share one)"
+        per = "configuration" if group_seeds else "run"
+        order = "of first appearance (runs differing only by seed share one)" if group_seeds else "given"
         raise ValueError(
-            f"got {len(labels)} labels for {len(groups)} curve(s): give one label per "
-            + (what if group_seeds else "run, in order")
+            f"got {len(labels)} labels for {len(groups)} {per}(s): "
+            f"give one label per {per}, in the order {order}"
         )
     fig, (ax_sr, ax_r) = plt.subplots(1, 2, figsize=(10, 3.6), layout="constrained")
     for i, runs in enumerate(groups.values()):
