@@ -7,6 +7,16 @@ from dasmr.training.monitor import CSV_FIELDS
 from dasmr.training.presets import fast
 
 
+def _run_with_progress(folder, config, last_step):
+    """A run directory with its config and a progress row every 8000 steps to ``last_step``."""
+    folder.mkdir()
+    write_json(folder / "config.json", config)
+    rows = [",".join(CSV_FIELDS)]
+    rows += [f"{s},{s // 800},{s / 100},-500,0.5,0,0,800" for s in range(8000, last_step + 1, 8000)]
+    (folder / "progress.csv").write_text("\n".join(rows) + "\n")
+    return folder
+
+
 def test_runs_differing_only_in_seed_length_or_logging_are_one_curve(tmp_path):
     variants = {
         "a": [],
@@ -22,12 +32,7 @@ def test_runs_differing_only_in_seed_length_or_logging_are_one_curve(tmp_path):
 def test_step_axis_ticks_read_in_thousands(tmp_path, monkeypatch):
     import dasmr.plotting.curves as curves
 
-    run = tmp_path / "run"
-    run.mkdir()
-    write_json(run / "config.json", fast())
-    rows = [",".join(CSV_FIELDS)]
-    rows += [f"{s},{s // 800},{s / 100},-500,0.5,0,0,800" for s in range(8000, 400001, 8000)]
-    (run / "progress.csv").write_text("\n".join(rows) + "\n")
+    run = _run_with_progress(tmp_path / "run", fast(), 400000)
     figures = []
     monkeypatch.setattr(curves, "save_figure", lambda fig, out: figures.append(fig) or out)
     curves.plot_curves([run], tmp_path / "curves.png")
@@ -43,11 +48,7 @@ def test_validation_of_the_averaged_actor_is_drawn_apart(tmp_path, monkeypatch):
     import dasmr.plotting.curves as curves
     from dasmr.training.validation_log import AVERAGE, CURRENT, ValidationLog, ValidationRow
 
-    run = tmp_path / "run"
-    run.mkdir()
-    write_json(run / "config.json", fast())
-    rows = [",".join(CSV_FIELDS)] + [f"{s},{s // 800},{s / 100},-500,0.5,0,0,800" for s in (8000, 16000)]
-    (run / "progress.csv").write_text("\n".join(rows) + "\n")
+    run = _run_with_progress(tmp_path / "run", fast(), 16000)
     log = ValidationLog(run)
     for steps, actor, sr in ((8000, CURRENT, 40.0), (8000, AVERAGE, 60.0), (16000, CURRENT, 50.0)):
         log.add(ValidationRow(steps, 1.0, sr, 0.3, 0.4, 0.0, 0.0, actor))
@@ -62,15 +63,6 @@ def test_validation_of_the_averaged_actor_is_drawn_apart(tmp_path, monkeypatch):
     }
     curves.plt.close(fig)
     assert marked == {"o": [40.0, 50.0], "x": [60.0]}
-
-
-def _run_with_progress(folder, config, last_step):
-    folder.mkdir()
-    write_json(folder / "config.json", config)
-    rows = [",".join(CSV_FIELDS)]
-    rows += [f"{s},{s // 800},{s / 100},-500,0.5,0,0,800" for s in range(8000, last_step + 1, 8000)]
-    (folder / "progress.csv").write_text("\n".join(rows) + "\n")
-    return folder
 
 
 def test_a_stopped_member_ends_the_band_unless_runs_are_drawn_apart(tmp_path, monkeypatch):

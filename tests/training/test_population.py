@@ -48,9 +48,6 @@ def test_cores_are_split_into_even_consecutive_groups():
     assert assign_cores(3, [4, 5, 6, 7, 8, 9, 10]) == [(4, 5, 6), (7, 8), (9, 10)]
     with pytest.raises(ValueError, match="give at most 1 seeds"):
         assign_cores(2, [0])
-    # Shared: more groups than cores, each all of them; as many as cores still split.
-    assert assign_cores(3, [0, 1], share=True) == [(0, 1), (0, 1), (0, 1)]
-    assert assign_cores(2, [0, 1], share=True) == [(0,), (1,)]
 
 
 def test_more_seeds_than_cores_share_them_single_threaded(tmp_path):

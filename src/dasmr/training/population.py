@@ -12,7 +12,8 @@ Each member trains in its own process (``spawn``: a fresh interpreter, so JAX st
 member's thread settings), pinned to its cores, in its own run directory; an interrupted
 population continues member by member from their checkpoints. With more seeds than cores the
 members share all the cores, each single-threaded, and the scheduler balances them: three seeds on
-two cores each train at about two thirds of a core's speed. A single-threaded member computes the
+two cores trained at 148-165 steps/s each, about 0.55 of the 286-288 of a core each on a machine of
+about the same speed (docs/training.md, rows 207 and 213-221). A single-threaded member computes the
 same run whether it has a core to itself or shares one (docs/training.md, session 53: one core each
 and single-threaded XLA replayed a run step for step), so adding a seed changes no other member's
 run, only the wall-clock.
@@ -123,16 +124,11 @@ def member_dir(folder: Path, seed: int) -> Path:
     return Path(folder) / f"run-s{seed}"
 
 
-def assign_cores(
-    count: int, cores: Sequence[int], what: str = "seeds", share: bool = False
-) -> list[tuple[int, ...]]:
+def assign_cores(count: int, cores: Sequence[int], what: str = "seeds") -> list[tuple[int, ...]]:
     """``cores`` split into ``count`` groups of consecutive cores, as even as can be; ``what``
-    the groups are for names them in the error when there are too few cores. With ``share``,
-    more groups than cores are allowed: each is then all of ``cores``, to be shared."""
+    the groups are for names them in the error when there are too few cores."""
     if count < 1:
         raise ValueError(f"a population needs at least one member, got {count}")
-    if share and len(cores) < count:
-        return [tuple(cores)] * count
     if len(cores) < count:
         raise ValueError(
             f"{count} {what} need at least {count} CPU cores, and this process may use "
@@ -186,10 +182,11 @@ def plan_members(
                 f"(step {first}) to before its end (step {total}): the members are compared by "
                 f"their validations up to it; {hint}"
             )
-    shared = len(seeds) > len(cores)
+    shared = len(seeds) > len(cores)  # then every member gets all the cores, to share
+    groups = [tuple(cores)] * len(seeds) if shared else assign_cores(len(seeds), cores)
     members = [
         Member(replace(config, algo=replace(config.algo, seed=seed)), member_dir(folder, seed), group, shared)
-        for seed, group in zip(seeds, assign_cores(len(seeds), cores, share=True), strict=True)
+        for seed, group in zip(seeds, groups, strict=True)
     ]
     for m in members:
         if (m.run_dir / CONFIG).is_file() and load_run_config(m.run_dir) != m.config:
