@@ -10,15 +10,18 @@ is rolled out to the first ``--validation-goals`` goals of the run's validation 
 against ``validation.csv``) and to the seen and unseen test goals that ``dasmr evaluate`` draws
 (``--episodes`` each). Prints one row per actor, then the actor each rule keeps and how it tests:
 the highest success on the first k validation goals (ties: fewer collisions, the lower final
-error, then the earlier row, as training's Validator keeps), the final actor, and the best on the
-test goals themselves (a ceiling no rule can reach without looking at them); last, how closely
-each k-goal validation rate tracks the test rate (the mean of seen and unseen) over the actors.
+error, then the earlier row, as training's Validator keeps), the same with each validation
+collision weighed as ``--collision-weight`` failed episodes more (success rate minus that many
+times the collision rate), the highest validation SPL, the final actor, and the best on the test
+goals themselves (a ceiling no rule can reach without looking at them); last, how closely each
+k-goal validation rate tracks the test rate (the mean of seen and unseen) over the actors.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
@@ -78,14 +81,32 @@ def score(
     )
 
 
-def kept_by(scores: list[Scores], k: int) -> Scores:
-    """The actor a k-goal validation keeps, by the Validator's rule: a later row must beat the
-    best so far (:meth:`ValidationRow.beats`)."""
+Beats = Callable[[ValidationRow, ValidationRow], bool]
+"""Whether a later validation row should replace the best one so far."""
+
+
+def kept_by(scores: list[Scores], k: int, beats: Beats = ValidationRow.beats) -> Scores:
+    """The actor a k-goal validation keeps: a later row must beat the best so far (by default by
+    the Validator's rule, :meth:`ValidationRow.beats`), so ties keep the earlier actor."""
     best = scores[0]
     for s in scores[1:]:
-        if s.validation[k].beats(best.validation[k]):
+        if beats(s.validation[k], best.validation[k]):
             best = s
     return best
+
+
+def collision_weighted(weight: float) -> Beats:
+    """Higher success rate less ``weight`` times the collision rate; ties as the Validator."""
+
+    def key(r: ValidationRow) -> tuple[float, float, float]:
+        return (r.success_rate - weight * r.collision_rate, -r.collision_rate, -r.ae_mean)
+
+    return lambda row, best: key(row) > key(best)
+
+
+def spl_beats(row: ValidationRow, best: ValidationRow) -> bool:
+    """Higher SPL (collided and failed episodes score 0 in it); ties as the Validator."""
+    return row.spl > best.spl or (row.spl == best.spl and row.beats(best))
 
 
 def tracking(scores: list[Scores], k: int) -> tuple[float, float, float]:
@@ -106,6 +127,12 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=100, help="seen and unseen test goals each")
     parser.add_argument("--from-step", type=int, default=250_000)
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument(
+        "--collision-weight",
+        type=float,
+        default=2.0,
+        help="failed episodes a validation collision counts as, beyond its own failure, in the weighted rule",
+    )
     args = parser.parse_args()
 
     config = load_run_config(args.run)
@@ -161,15 +188,22 @@ def main() -> None:
             f"{s.seen_spl:.2f} / {s.unseen_spl:.2f} | {s.collisions:.1f} |"
         )
 
-    print("\n| rule | kept actor | seen | unseen | mean |")
-    print("|---|---|---|---|---|")
+    print("\n| rule | kept actor | seen | unseen | mean | SPL seen / unseen | collisions |")
+    print("|---|---|---|---|---|---|---|")
     rules = {f"best of {k} validation goals": kept_by(scores, k) for k in sizes}
+    weighted = collision_weighted(args.collision_weight)
+    for k in sizes:
+        rules[f"SR - {args.collision_weight:g} x collisions on {k} goals"] = kept_by(scores, k, weighted)
+        rules[f"best SPL on {k} goals"] = kept_by(scores, k, spl_beats)
     rules["final actor (the current one at the last row)"] = next(
         s for s in reversed(scores) if s.actor == CURRENT
     )
     rules["best on the test goals (ceiling)"] = max(scores, key=lambda s: s.test_sr)
     for rule, s in rules.items():
-        print(f"| {rule} | {s.step} {s.actor} | {s.seen_sr:.0f} | {s.unseen_sr:.0f} | {s.test_sr:.1f} |")
+        print(
+            f"| {rule} | {s.step} {s.actor} | {s.seen_sr:.0f} | {s.unseen_sr:.0f} | {s.test_sr:.1f} | "
+            f"{s.seen_spl:.3f} / {s.unseen_spl:.3f} | {s.collisions:.1f} |"
+        )
 
     print("\n| validation goals | median / largest difference from the test rate | correlation |")
     print("|---|---|---|")
