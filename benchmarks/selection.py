@@ -1,14 +1,15 @@
 """Would more validation goals keep a better actor? A run's selection, studied afterwards.
 
     python benchmarks/selection.py RUN [--validation-goals 200] [--episodes 100]
-        [--from-step 250000] [--workers 2]
+        [--from-step 250000] [--workers 2] [--collision-weight 2]
 
 RUN must have been trained with ``--set validation.keep_policies=true``, so that every validated
 actor's export lies in ``RUN/validated_policies/``. Each actor validated from ``--from-step`` on
 is rolled out to the first ``--validation-goals`` goals of the run's validation sequence (its first
 ``validation.episodes`` goals are the ones training validated on: their success rate is checked
 against ``validation.csv``) and to the seen and unseen test goals that ``dasmr evaluate`` draws
-(``--episodes`` each). Prints one row per actor, then the actor each rule keeps and how it tests:
+(``--episodes`` each). Prints one row per actor (its success and collision rates on the first k
+validation goals, and how it tests), then the actor each rule keeps and how it tests:
 the highest success on the first k validation goals (ties: fewer collisions, the lower final
 error, then the earlier row, as training's Validator keeps), the same with each validation
 collision weighed as ``--collision-weight`` failed episodes more (success rate minus that many
@@ -173,7 +174,7 @@ def main() -> None:
             print(f"  {done}/{len(futures)}: {s.step} {s.actor}", flush=True)
         scores = [f.result() for f in futures]
 
-    header = " | ".join(f"val {k}" for k in sizes)
+    header = " | ".join(f"val {k} (collisions)" for k in sizes)
     print(f"\n| step | actor | {header} | seen | unseen | SPL seen / unseen | collisions |")
     print("|---|---|" + "---|" * len(sizes) + "---|---|---|---|")
     for row, s in zip(rows, scores, strict=True):
@@ -182,7 +183,9 @@ def main() -> None:
                 f"step {row.steps} {row.actor}: {s.validation[trained_on].success_rate} % on the training's "
                 f"validation goals against {row.success_rate} % in validation.csv: not the same actor"
             )
-        vals = " | ".join(f"{s.validation[k].success_rate:.1f}" for k in sizes)
+        vals = " | ".join(
+            f"{s.validation[k].success_rate:.1f} ({s.validation[k].collision_rate:.1f})" for k in sizes
+        )
         print(
             f"| {s.step} | {s.actor} | {vals} | {s.seen_sr:.0f} | {s.unseen_sr:.0f} | "
             f"{s.seen_spl:.2f} / {s.unseen_spl:.2f} | {s.collisions:.1f} |"
