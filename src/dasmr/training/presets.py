@@ -154,7 +154,8 @@ def fast() -> RunConfig:
     One run of it keeps 81.4 / 85.0 % on average (five seeds, rows 195-197, 203-204), since a
     first half sometimes never takes off. Three seeds side by side to 250k, the best validated
     there trained on alone (``dasmr reproduce --seeds A B C --select-at 250000``, the README's
-    main job), kept 94 / 98, 95 / 96 and 97 / 98 % in 41:41-43:51 on two cores (rows 213-221).
+    main job), kept 94 / 98, 95 / 96, 97 / 98 and 95 / 97 % in 40:18-43:51 on two cores (rows
+    213-224): 95.25 / 97.25 %, SPL 0.8515 / 0.888, collisions 1.25 / 0.75 % on average.
     """
     return RunConfig(
         algo=AlgoConfig(
