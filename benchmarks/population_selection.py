@@ -25,7 +25,7 @@ import statistics
 from pathlib import Path
 
 from dasmr.training.population import select_member
-from dasmr.training.validation_log import ValidationRow, read_validation_rows
+from dasmr.training.validation_log import ValidationRow, kept_index, read_validation_rows
 
 
 def test_sr(eval_dir: Path) -> tuple[float, float]:
@@ -37,13 +37,10 @@ def test_sr(eval_dir: Path) -> tuple[float, float]:
 
 def best_row_until(run_dir: Path, step: int) -> ValidationRow:
     """The validation row a run would have kept had it stopped validating after ``step``."""
-    best = None
-    for row in read_validation_rows(run_dir / "validation.csv"):
-        if row.steps <= step and row.beats(best):
-            best = row
-    if best is None:
+    rows = [row for row in read_validation_rows(run_dir / "validation.csv") if row.steps <= step]
+    if not rows:
         raise SystemExit(f"{run_dir} has no validation at or before step {step}")
-    return best
+    return rows[kept_index(rows)]
 
 
 def main() -> None:
@@ -82,10 +79,7 @@ def main() -> None:
         kept, ceiling = [], []
         for subset in itertools.combinations(runs, k):
             if args.cull_step:
-                chosen = subset[0]
-                for run in subset[1:]:
-                    if culled[run].beats(culled[chosen]):
-                        chosen = run
+                chosen = subset[kept_index([culled[run] for run in subset])]
             else:
                 chosen = select_member(subset)
             kept.append(scores[chosen])

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,7 +35,14 @@ from dasmr.evaluation.goalsets import seen_goals, unseen_goals
 from dasmr.evaluation.metrics import summarize
 from dasmr.training.callbacks import kept_policy_path
 from dasmr.training.rundir import load_run_config
-from dasmr.training.validation_log import CURRENT, VALIDATION_CSV, ValidationRow, read_validation_rows
+from dasmr.training.validation_log import (
+    CURRENT,
+    VALIDATION_CSV,
+    Beats,
+    ValidationRow,
+    kept_index,
+    read_validation_rows,
+)
 
 
 @dataclass(frozen=True)
@@ -82,18 +88,10 @@ def score(
     )
 
 
-Beats = Callable[[ValidationRow, ValidationRow], bool]
-"""Whether a later validation row should replace the best one so far."""
-
-
 def kept_by(scores: list[Scores], k: int, beats: Beats = ValidationRow.beats) -> Scores:
     """The actor a k-goal validation keeps: a later row must beat the best so far (by default by
     the Validator's rule, :meth:`ValidationRow.beats`), so ties keep the earlier actor."""
-    best = scores[0]
-    for s in scores[1:]:
-        if beats(s.validation[k], best.validation[k]):
-            best = s
-    return best
+    return scores[kept_index([s.validation[k] for s in scores], beats)]
 
 
 def collision_weighted(weight: float) -> Beats:

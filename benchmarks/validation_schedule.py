@@ -29,7 +29,13 @@ from dasmr.evaluation.goalsets import unseen_goals
 from dasmr.evaluation.metrics import summarize
 from dasmr.training.callbacks import kept_policy_path
 from dasmr.training.rundir import load_run_config
-from dasmr.training.validation_log import VALIDATION_CSV, ValidationRow, read_validation_rows, validation_due
+from dasmr.training.validation_log import (
+    VALIDATION_CSV,
+    ValidationRow,
+    kept_index,
+    read_validation_rows,
+    validation_due,
+)
 
 
 def replay(path: Path, env: EnvConfig, goals: list[tuple[float, float]]) -> tuple[int, float, float]:
@@ -53,16 +59,6 @@ def schedule_rows(
             kept.add(step)
             last = step
     return [r for r in rows if r.steps in kept]
-
-
-def kept_row(rows: list[ValidationRow]) -> ValidationRow:
-    """The row the Validator keeps: the first that no later row beats."""
-    best = None
-    for row in rows:
-        if row.beats(best):
-            best = row
-    assert best is not None
-    return best
 
 
 def main() -> None:
@@ -107,7 +103,7 @@ def main() -> None:
         chosen = schedule_rows(rows, int(every), float(start), total)
         steps = sum(cost[(r.steps, r.actor)][0] for r in chosen)
         seconds = sum(cost[(r.steps, r.actor)][1] for r in chosen)
-        best = kept_row(chosen)
+        best = chosen[kept_index(chosen)]
         print(
             f"| {every} : {start} | {len(chosen)} | {steps} | {steps / all_steps:.2f} | {seconds:.0f} | "
             f"{best.actor} at {best.steps} ({best.success_rate:.0f} %, AE {best.ae_mean:.3f} m) |"

@@ -25,6 +25,7 @@ from dasmr.training.validation_log import (
     VALIDATION_CSV,
     ValidationLog,
     ValidationRow,
+    kept_index,
     read_validation_rows,
     validation_due,
 )
@@ -47,6 +48,17 @@ def test_a_row_beats_another_by_success_then_collisions_then_final_error():
     assert not row(2, 88.0, ae=0.10, collisions=4.0).beats(row(1, 88.0, ae=0.30, collisions=2.0))
     # ... but collisions never outweigh success: a higher rate wins even with more of them.
     assert row(2, 90.0, collisions=8.0).beats(row(1, 88.0, collisions=0.0))
+
+
+def test_the_kept_row_is_the_first_no_later_row_beats():
+    rows = [row(1, 50.0), row(2, 80.0, ae=0.3), row(3, 70.0), row(4, 80.0, ae=0.3), row(5, 80.0, ae=0.4)]
+    assert kept_index(rows) == 1  # rows 3 and 4 tie with it and keep it
+    assert kept_index([*rows, row(6, 80.0, ae=0.1)]) == 5
+    assert kept_index(rows[:1]) == 0
+    # Another rule ranks the same rows its own way: here the lowest final error.
+    assert kept_index(rows, lambda later, best: later.ae_mean < best.ae_mean) == 0
+    with pytest.raises(ValueError, match="no validation rows"):
+        kept_index([])
 
 
 def test_log_records_rows_and_restores_to_a_checkpoint(tmp_path):

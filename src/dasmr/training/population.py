@@ -56,7 +56,13 @@ from dasmr.training.checkpoint import atomic_write_text, latest_checkpoint, list
 from dasmr.training.config import RunConfig
 from dasmr.training.monitor import CSV_NAME, last_row
 from dasmr.training.rundir import CONFIG, load_run_config
-from dasmr.training.validation_log import BEST_META, ValidationRow, first_validation_step, read_best_row
+from dasmr.training.validation_log import (
+    BEST_META,
+    ValidationRow,
+    first_validation_step,
+    kept_index,
+    read_best_row,
+)
 
 POPULATION_JSON = "population.json"
 """The selection's record in the population's folder: every member's best validation and which
@@ -399,16 +405,15 @@ def _show(bar: tqdm, member: Member) -> None:
 def select_member(run_dirs: Sequence[Path]) -> Path:
     """The run whose best validated actor beats the others' (higher success rate, then fewer
     collisions, then lower final error; the first given wins a full tie)."""
-    chosen, chosen_row = None, None
+    if not run_dirs:
+        raise ValueError("no runs to choose from")
+    rows = []
     for run_dir in run_dirs:
         row = read_best_row(run_dir)
         if row is None:
             raise ValueError(f"{run_dir} has no {BEST_META}: it has not validated, so it cannot be compared")
-        if row.beats(chosen_row):
-            chosen, chosen_row = Path(run_dir), row
-    if chosen is None:
-        raise ValueError("no runs to choose from")
-    return chosen
+        rows.append(row)
+    return Path(run_dirs[kept_index(rows)])
 
 
 def write_selection(

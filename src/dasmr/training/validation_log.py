@@ -13,6 +13,7 @@ import csv
 import json
 import math
 import os
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -71,6 +72,22 @@ class ValidationRow:
             -other.collision_rate,
             -other.ae_mean,
         )
+
+
+Beats = Callable[[ValidationRow, ValidationRow], bool]
+"""Whether a later validation row should replace the best one so far."""
+
+
+def kept_index(rows: Sequence[ValidationRow], beats: Beats = ValidationRow.beats) -> int:
+    """Index of the row a run keeps: the first that no later row beats (by default by the
+    Validator's rule, :meth:`ValidationRow.beats`), so a tie keeps the earlier row."""
+    if not rows:
+        raise ValueError("no validation rows to choose from")
+    kept = 0
+    for i in range(1, len(rows)):
+        if beats(rows[i], rows[kept]):
+            kept = i
+    return kept
 
 
 class ValidationLog:
