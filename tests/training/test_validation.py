@@ -52,7 +52,7 @@ def test_a_row_beats_another_by_success_then_collisions_then_final_error():
 
 def test_the_kept_row_is_the_first_no_later_row_beats():
     rows = [row(1, 50.0), row(2, 80.0, ae=0.3), row(3, 70.0), row(4, 80.0, ae=0.3), row(5, 80.0, ae=0.4)]
-    assert kept_index(rows) == 1  # rows 3 and 4 tie with it and keep it
+    assert kept_index(rows) == 1  # row 4 ties with it and keeps it; rows 3 and 5 are worse
     assert kept_index([*rows, row(6, 80.0, ae=0.1)]) == 5
     assert kept_index(rows[:1]) == 0
     # Another rule ranks the same rows its own way: here the lowest final error.
