@@ -99,6 +99,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         args.goal_file,
         args.grid,
         lengths,
+        args.workers,
     )
     print(table)
     print(f"episodes, metrics.json and table.md written to {args.out}")
@@ -306,6 +307,11 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="sample each RUN_DIR's actions (the exploring actor) instead of taking their mode; "
         "results go to <run>-stochastic",
+    )
+    e.add_argument(
+        "--workers",
+        type=int,
+        help="processes rolling the goal sets out side by side (default: one per CPU core)",
     )
     _best_argument(e)
     e.set_defaults(func=_evaluate)

@@ -132,13 +132,15 @@ def test_validation_does_not_change_what_is_learned(tmp_path):
         load_run_model(b.run_dir, best=True)
 
 
-def test_background_validation_records_what_in_process_validation_does(tmp_path):
-    """The worker process rolls out the same actors: same rows (but for their clock), same best model."""
-    base = apply_overrides(smoke(), ["algo.total_timesteps=400", "validation.every_steps=150"])
+@pytest.mark.parametrize("average", [[], ["validation.average_decay=0.99"]], ids=["current", "and-average"])
+def test_background_validation_records_what_in_process_validation_does(tmp_path, average):
+    """The worker processes roll out the same actors: same rows (but for their clock), same best
+    model; with the average, the final validation rolls the two actors out in two workers."""
+    base = apply_overrides(smoke(), ["algo.total_timesteps=400", "validation.every_steps=150", *average])
     configs = {m: apply_overrides(base, [f"validation.in_background={m}"]) for m in ("true", "false")}
     runs = {mode: train(config, tmp_path / mode, progress=False) for mode, config in configs.items()}
     rows = {mode: read_validation_rows(r.run_dir / VALIDATION_CSV) for mode, r in runs.items()}
-    assert len(rows["true"]) == 3
+    assert len(rows["true"]) == 3 * (1 + len(average))
     unclocked = {mode: [replace(r, wall_time_s=0.0) for r in mode_rows] for mode, mode_rows in rows.items()}
     assert unclocked["true"] == unclocked["false"]
     best = {mode: json.loads((r.run_dir / BEST_META).read_text()) for mode, r in runs.items()}

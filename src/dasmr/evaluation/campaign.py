@@ -11,7 +11,14 @@ from dasmr.deploy.export import export_policy
 from dasmr.deploy.numpy_policy import NumpyPolicy
 from dasmr.envs.config import EnvConfig
 from dasmr.envs.dasmr_env import DASMRGoalEnv
-from dasmr.evaluation.evaluate import GoalSetResult, check_spaces, evaluate_goal_set, table_markdown
+from dasmr.evaluation.evaluate import (
+    GoalSetResult,
+    RolloutJob,
+    check_spaces,
+    rollout_goal_sets,
+    table_markdown,
+    write_goal_set,
+)
 from dasmr.evaluation.goalsets import (
     UNSEEN_SEED,
     grid_goals,
@@ -118,30 +125,38 @@ def evaluate_candidates(
     goal_file: Path | None = None,
     grid_spacing_m: float | None = None,
     reference_lengths: Callable[[EnvConfig, list[tuple[float, float]]], list[float]] | None = None,
+    workers: int | None = None,
 ) -> tuple[list[GoalSetResult], str]:
     """Evaluate every candidate on every goal set; write ``out/<label>/<set>/`` and the table.
 
     ``reference_lengths`` (e.g. the planner's shortest feasible paths) adds ``spl_feasible``.
+    ``workers``: processes that roll the exported policies' goal sets out side by side (default:
+    one per CPU core; :func:`~dasmr.evaluation.evaluate.rollout_goal_sets`). Nothing is written
+    until every rollout has finished.
     """
     labels = [c.label for c in candidates]
     if len(set(labels)) != len(labels):
         raise ValueError(f"two candidates share a label ({labels}); rename a run directory")
-    results = []
-    for candidate in candidates:
-        sets = goal_sets_for(candidate, which, episodes, unseen_seed, goal_file, grid_spacing_m)
-        for name, goals in sets.items():
-            results.append(
-                evaluate_goal_set(
-                    candidate.policy,
-                    candidate.env_config,
-                    goals,
-                    Path(out) / candidate.label / name,
-                    candidate.label,
-                    name,
-                    reference_lengths(candidate.env_config, goals) if reference_lengths else None,
-                    candidate.deterministic,
-                )
-            )
+    sets = [
+        (candidate, name, goals)
+        for candidate in candidates
+        for name, goals in goal_sets_for(
+            candidate, which, episodes, unseen_seed, goal_file, grid_spacing_m
+        ).items()
+    ]
+    jobs = [RolloutJob(c.policy, c.env_config, goals, c.deterministic) for c, _, goals in sets]
+    results = [
+        write_goal_set(
+            recorded,
+            candidate.env_config,
+            Path(out) / candidate.label / name,
+            candidate.label,
+            name,
+            reference_lengths(candidate.env_config, goals) if reference_lengths else None,
+            candidate.deterministic,
+        )
+        for (candidate, name, goals), recorded in zip(sets, rollout_goal_sets(jobs, workers), strict=True)
+    ]
     table = table_markdown(results)
     Path(out).mkdir(parents=True, exist_ok=True)
     (Path(out) / TABLE).write_text(table)

@@ -3,13 +3,17 @@
 from __future__ import annotations
 
 import json
+import os
 from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
+from multiprocessing import get_context
 from pathlib import Path
 
 from gymnasium import spaces
 
 from dasmr.configio import read_json, write_json
+from dasmr.deploy.numpy_policy import NumpyPolicy
 from dasmr.envs.config import EnvConfig
 from dasmr.envs.dasmr_env import DASMRGoalEnv
 from dasmr.evaluation.episode import EpisodeRecord
@@ -70,6 +74,39 @@ def rollout_goal_set(
         env.close()
 
 
+@dataclass(frozen=True)
+class RolloutJob:
+    """One policy's episodes to one goal set: what :func:`rollout_goal_sets` runs."""
+
+    policy: Policy
+    env_config: EnvConfig
+    goals: Sequence[tuple[float, float]]
+    deterministic: bool = True
+
+
+def rollout_goal_sets(jobs: Sequence[RolloutJob], workers: int | None = None) -> list[list[EpisodeRecord]]:
+    """The episodes of every job, in order. The jobs whose policy is an exported numpy MLP run in
+    up to ``workers`` spawned processes side by side (default: one per CPU core this process may
+    use); the others (an SBX model, the planner) run here meanwhile. Each job rolls out in a fresh
+    env either way, so its episodes are the same wherever it ran (tests/evaluation)."""
+    workers = len(os.sched_getaffinity(0)) if workers is None else workers
+    if workers < 1:
+        raise ValueError(f"workers must be at least 1, got {workers}")
+    parallel = {i for i, job in enumerate(jobs) if isinstance(job.policy, NumpyPolicy)}
+    if workers == 1 or len(parallel) < 2:
+        return [_rollout(job) for job in jobs]
+    # Spawned, not forked: the caller may hold JAX's threads (a loaded SBX model).
+    with ProcessPoolExecutor(min(workers, len(parallel)), mp_context=get_context("spawn")) as pool:
+        futures = {i: pool.submit(_rollout, jobs[i]) for i in sorted(parallel)}
+        here = {i: _rollout(job) for i, job in enumerate(jobs) if i not in parallel}
+        return [futures[i].result() if i in parallel else here[i] for i in range(len(jobs))]
+
+
+def _rollout(job: RolloutJob) -> list[EpisodeRecord]:
+    """The episodes of one job (here or in a worker process)."""
+    return rollout_goal_set(job.policy, job.env_config, job.goals, job.deterministic)
+
+
 def goal_set_metrics(
     policy: Policy, env_config: EnvConfig, goals: Sequence[tuple[float, float]]
 ) -> dict[str, object]:
@@ -90,6 +127,19 @@ def evaluate_goal_set(
 ) -> GoalSetResult:
     """Roll out ``policy`` to every goal; write each episode and ``metrics.json`` to ``folder``."""
     episodes = rollout_goal_set(policy, env_config, goals, deterministic)
+    return write_goal_set(episodes, env_config, folder, label, goal_set, reference_lengths, deterministic)
+
+
+def write_goal_set(
+    episodes: Sequence[EpisodeRecord],
+    env_config: EnvConfig,
+    folder: Path,
+    label: str,
+    goal_set: str,
+    reference_lengths: Sequence[float] | None = None,
+    deterministic: bool = True,
+) -> GoalSetResult:
+    """Write recorded episodes and their ``metrics.json`` to ``folder``; their result."""
     save_episodes(episodes, folder / EPISODES)
     metrics = {
         "label": label,

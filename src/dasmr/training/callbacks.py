@@ -142,11 +142,12 @@ class Validator(BaseCallback):
     ``best_model.zip`` when the row is the best so far. It runs where a rollout starts, as the
     checkpoints do, so a validated model is one whose step, buffer and gradient updates agree.
 
-    With ``config.in_background`` the rollouts run in one worker process (spawned, so it holds no
+    With ``config.in_background`` the rollouts run in a worker process (spawned, so it holds no
     JAX state) while training goes on: the model is snapshotted to ``validation_candidate.zip``
     when its validation starts, and the finished validation is recorded at a later rollout start
-    (at most one is in flight). Call :meth:`wait` before reading the log and :meth:`close` at the
-    end of training.
+    (at most one is in flight). The final validation, which has the cores to itself, rolls each
+    actor out in a worker of its own (``validate(final=True)``). Call :meth:`wait` before reading
+    the log and :meth:`close` at the end of training.
 
     With an :class:`~dasmr.training.averaging.ActorAverage` it folds the actor into the average
     after every update phase, and each validation from ``config.average_start_fraction`` of
@@ -225,10 +226,12 @@ class Validator(BaseCallback):
     def _on_step(self) -> bool:
         return True
 
-    def validate(self) -> None:
+    def validate(self, final: bool = False) -> None:
         """Validate the current deterministic actor on every validation goal; keep it if best.
 
-        In the background this starts the validation (after the one in flight is recorded).
+        In the background this starts the validation (after the one in flight is recorded), in
+        one worker while training goes on; ``final`` (training has ended): each actor in a worker
+        of its own, side by side on the cores training no longer uses. The rows are the same.
         """
         step, wall_time_s = int(self.model.num_timesteps), round(self.clock(), 3)
         self.last_step = step
@@ -251,14 +254,20 @@ class Validator(BaseCallback):
         self.wait()
         for actor in policies:
             self._save(actor, self._candidate(actor))
-        if self._pool is not None and not any(worker.is_alive() for worker in self._workers):
-            self.close()  # its worker died while idle: a new pool, whose worker wait() can watch
+        if self._pool is not None and not all(worker.is_alive() for worker in self._workers):
+            self.close()  # a worker died while idle: a new pool, whose workers wait() can watch
         if self._pool is None:
             before = set(active_children())
-            self._pool = get_context("spawn").Pool(1, initializer=_ignore_interrupt)
+            # A worker per actor validated, for the final validation; training's use one.
+            workers = 1 if self.average is None else 2
+            self._pool = get_context("spawn").Pool(workers, initializer=_ignore_interrupt)
             self._workers = [p for p in active_children() if p not in before]
-        task = (list(policies.values()), self.env_config, self.goals)
-        result = self._pool.apply_async(_metrics_of_each, task)
+        if final:
+            tasks = [(policy, self.env_config, self.goals) for policy in policies.values()]
+            result = self._pool.starmap_async(goal_set_metrics, tasks, chunksize=1)
+        else:
+            task = (list(policies.values()), self.env_config, self.goals)
+            result = self._pool.apply_async(_metrics_of_each, task)
         self._pending = (result, list(policies), step, wall_time_s)
 
     def wait(self) -> None:
@@ -272,7 +281,7 @@ class Validator(BaseCallback):
             return
         result, actors, step, wall_time_s = self._pending
         while not result.ready():
-            if not any(worker.is_alive() for worker in self._workers):
+            if not all(worker.is_alive() for worker in self._workers):
                 warnings.warn(
                     f"the validation worker died during the validation at step {step}: it is not "
                     "recorded (a resumed run validates there again)",

@@ -264,7 +264,7 @@ def train(
             if stopper.requested is None:
                 checkpointer.save()
                 if config.validation.every_steps and validator.last_step != model.num_timesteps:
-                    validator.validate()
+                    validator.validate(final=True)
                 tmp = run_dir / "model.tmp.zip"
                 model.save(tmp)
                 os.replace(tmp, run_dir / FINAL_MODEL)
