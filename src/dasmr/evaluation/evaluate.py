@@ -115,21 +115,6 @@ def goal_set_metrics(
     return summarize(rollout_goal_set(policy, env_config, goals))
 
 
-def evaluate_goal_set(
-    policy: Policy,
-    env_config: EnvConfig,
-    goals: Sequence[tuple[float, float]],
-    folder: Path,
-    label: str,
-    goal_set: str,
-    reference_lengths: Sequence[float] | None = None,
-    deterministic: bool = True,
-) -> GoalSetResult:
-    """Roll out ``policy`` to every goal; write each episode and ``metrics.json`` to ``folder``."""
-    episodes = rollout_goal_set(policy, env_config, goals, deterministic)
-    return write_goal_set(episodes, env_config, folder, label, goal_set, reference_lengths, deterministic)
-
-
 def write_goal_set(
     episodes: Sequence[EpisodeRecord],
     env_config: EnvConfig,
