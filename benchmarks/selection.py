@@ -7,7 +7,8 @@ RUN must have been trained with ``--set validation.keep_policies=true``, so that
 actor's export lies in ``RUN/validated_policies/``. Each actor validated from ``--from-step`` on
 is rolled out to the first ``--validation-goals`` goals of the run's validation sequence (its first
 ``validation.episodes`` goals are the ones training validated on: their success rate is checked
-against ``validation.csv``) and to the seen and unseen test goals that ``dasmr evaluate`` draws
+against ``validation.csv``; the rules are also applied to the first 50, 100 and 200 of them,
+below ``--validation-goals``) and to the seen and unseen test goals that ``dasmr evaluate`` draws
 (``--episodes`` each). Prints one row per actor (its success and collision rates on the first k
 validation goals, and how it tests), then the actor each rule keeps and how it tests:
 the highest success on the first k validation goals (ties: fewer collisions, the lower final
@@ -138,10 +139,9 @@ def main() -> None:
     trained_on = config.validation.episodes
     if args.validation_goals < trained_on:
         sys.exit(f"--validation-goals must be at least the run's validation.episodes ({trained_on})")
-    sizes = sorted(
-        {trained_on, args.validation_goals}
-        | {k for k in (100, 200) if trained_on < k < args.validation_goals}
-    )
+    # The preset's 50 goals too when the run validated on more: they are the first 50 of its.
+    shorter = {k for k in (50, 100, 200) if k < args.validation_goals}
+    sizes = sorted({trained_on, args.validation_goals} | shorter)
     rows = [r for r in read_validation_rows(args.run / VALIDATION_CSV) if r.steps >= args.from_step]
     missing = [r for r in rows if not kept_policy_path(args.run, r.steps, r.actor).is_file()]
     if not rows or missing:

@@ -154,9 +154,12 @@ def fast() -> RunConfig:
     One run of it keeps 81.4 / 85.0 % on average (five seeds, rows 195-197, 203-204), since a
     first half sometimes never takes off. Three seeds side by side to 250k, the best validated
     there trained on alone (``dasmr reproduce --seeds A B C --select-at 250000``, the README's
-    main job), kept 94 / 98, 95 / 96, 97 / 98, 95 / 97, 95 / 97, 92 / 95 and 87 / 90 % in
-    38:50-43:51 on two cores (rows 213-233): 93.6 / 95.9 %, SPL 0.829 / 0.870, collisions
-    1.0 / 0.6 % on average (95.2 / 97.2 % over the first five).
+    main job), kept 94 / 98, 95 / 96, 97 / 98, 95 / 97, 95 / 97, 92 / 95, 87 / 90, 97 / 98 and
+    95 / 97 % in 38:50-43:51 on two cores (rows 213-239): 94.1 / 96.2 %, SPL 0.835 / 0.878,
+    collisions 0.9 / 0.6 % on average (95.2 / 97.2 % over the first five). The last two ran
+    validating on 100 goals (97 / 98 and 96 / 97 %, in 43:21 and 41:59) and count with the actors
+    these 50 keep on the same runs; over eight picks 100 goals keep 95.7 % against 95.1 %, one
+    pick carrying the gain: not adopted (docs/training.md, "The main job validating on 100 goals").
     """
     return RunConfig(
         algo=AlgoConfig(
