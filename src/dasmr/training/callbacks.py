@@ -8,7 +8,7 @@ import signal
 import sys
 import time
 import warnings
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from multiprocessing import active_children, get_context
 from multiprocessing.pool import AsyncResult, Pool
 from multiprocessing.process import BaseProcess
@@ -20,7 +20,6 @@ from stable_baselines3.common.callbacks import BaseCallback
 from tqdm import tqdm
 
 from dasmr.deploy.export import export_policy
-from dasmr.deploy.numpy_policy import NumpyPolicy
 from dasmr.envs.config import EnvConfig
 from dasmr.evaluation.evaluate import goal_set_metrics
 from dasmr.evaluation.goalsets import unseen_goals
@@ -262,12 +261,10 @@ class Validator(BaseCallback):
             workers = 1 if self.average is None else 2
             self._pool = get_context("spawn").Pool(workers, initializer=_ignore_interrupt)
             self._workers = [p for p in active_children() if p not in before]
-        if final:
-            tasks = [(policy, self.env_config, self.goals) for policy in policies.values()]
-            result = self._pool.starmap_async(goal_set_metrics, tasks, chunksize=1)
-        else:
-            task = (list(policies.values()), self.env_config, self.goals)
-            result = self._pool.apply_async(_metrics_of_each, task)
+        tasks = [(policy, self.env_config, self.goals) for policy in policies.values()]
+        # One chunk goes to one worker: while training, all the actors in one; at the end, one each.
+        chunksize = 1 if final else len(tasks)
+        result = self._pool.starmap_async(goal_set_metrics, tasks, chunksize=chunksize)
         self._pending = (result, list(policies), step, wall_time_s)
 
     def wait(self) -> None:
@@ -344,13 +341,6 @@ def kept_policy_path(run_dir: Path, step: int, actor: str) -> Path:
     """Where ``validation.keep_policies`` keeps the export of ``actor`` validated at ``step``
     (zero-padded, so that the files sort by step)."""
     return run_dir / Validator.KEPT_POLICIES / f"{step:07d}-{actor}.npz"
-
-
-def _metrics_of_each(
-    policies: list[NumpyPolicy], env_config: EnvConfig, goals: Sequence[tuple[float, float]]
-) -> list[dict[str, object]]:
-    """In the validation worker: the goal-set metrics of each policy, in order."""
-    return [goal_set_metrics(policy, env_config, goals) for policy in policies]
 
 
 def _ignore_interrupt() -> None:
